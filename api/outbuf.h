@@ -1,0 +1,55 @@
+/*
+ * outbuf.h - a growable byte buffer for building responses (JSON, CSV).
+ *
+ * Writes never fail half-way silently: on allocation failure, or when the
+ * buffer would exceed its cap, the buffer enters a sticky error state, further
+ * writes are ignored, and outbuf_failed() reports it.  Callers check once at
+ * the end.
+ *
+ * Ownership: the buffer owns `data`; outbuf_free() releases it (accepts NULL);
+ * outbuf_steal() hands it to the caller, who frees it with free().
+ */
+#ifndef MECANUM_OUTBUF_H
+#define MECANUM_OUTBUF_H
+
+#include <stddef.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+typedef struct outbuf {
+    char *data;
+    size_t len, cap;
+    size_t max; /* 0: no cap */
+    int failed;
+} outbuf;
+
+/* An empty buffer that refuses to grow past max bytes (0: unlimited). */
+void outbuf_init(outbuf *b, size_t max);
+void outbuf_free(outbuf *b);
+/* Makes room for n more bytes; returns 0 or -ENOMEM (and sets failed). */
+int outbuf_reserve(outbuf *b, size_t n);
+void outbuf_append(outbuf *b, const char *s, size_t n);
+void outbuf_puts(outbuf *b, const char *s);
+void outbuf_putc(outbuf *b, char c);
+void outbuf_printf(outbuf *b, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
+/* A JSON string literal, quoted and escaped. */
+void outbuf_json_string(outbuf *b, const char *s);
+/*
+ * A double in the shortest decimal form that reads back to the same value
+ * (at most 17 significant digits); non-finite values as `null` (JSON has no
+ * NaN/Infinity) or as an empty field when csv is nonzero.
+ */
+void outbuf_double(outbuf *b, double v, int csv);
+int outbuf_failed(const outbuf *b);
+/* NUL-terminates, returns the data (caller frees), and resets *b. NULL if failed. */
+char *outbuf_steal(outbuf *b, size_t *len);
+
+/* Writes the shortest round-trip form of v into dst (>= 32 bytes); returns length. */
+int format_double_roundtrip(char *dst, double v);
+
+#ifdef __cplusplus
+}
+#endif
+#endif

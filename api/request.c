@@ -1,0 +1,590 @@
+/* request.c - see request.h for the rules. */
+#include "request.h"
+
+#include <errno.h>
+#include <math.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+void api_limits_default(api_limits *lim)
+{
+    lim->max_samples = 100000;
+    lim->max_t_end = 3600.0;
+    lim->max_knots = 10000;
+    lim->max_steps = 2000000;
+    lim->deadline_s = 0.0;
+}
+
+int api_text_check(const char *s, size_t len, size_t *bad)
+{
+    const unsigned char *p = (const unsigned char *)s;
+    size_t i = 0;
+    while (i < len) {
+        unsigned c = p[i];
+        size_t n;
+        unsigned cp;
+        if (c < 0x80) {
+            if (c < 0x20 && c != '\t' && c != '\n' && c != '\r')
+                goto bad_byte;
+            i++;
+            continue;
+        } else if ((c & 0xE0) == 0xC0) {
+            n = 1, cp = c & 0x1F;
+        } else if ((c & 0xF0) == 0xE0) {
+            n = 2, cp = c & 0x0F;
+        } else if ((c & 0xF8) == 0xF0) {
+            n = 3, cp = c & 0x07;
+        } else {
+            goto bad_byte;
+        }
+        if (len - i <= n)
+            goto bad_byte;
+        for (size_t k = 1; k <= n; k++) {
+            if ((p[i + k] & 0xC0) != 0x80)
+                goto bad_byte;
+            cp = (cp << 6) | (p[i + k] & 0x3F);
+        }
+        /* overlong forms, surrogates, beyond U+10FFFF */
+        if ((n == 1 && cp < 0x80) || (n == 2 && cp < 0x800) || (n == 3 && cp < 0x10000) ||
+            (cp >= 0xD800 && cp <= 0xDFFF) || cp > 0x10FFFF)
+            goto bad_byte;
+        i += n + 1;
+    }
+    return 0;
+bad_byte:
+    if (bad)
+        *bad = i;
+    return -EILSEQ;
+}
+
+/* ---- decoding helpers; each returns 0 or -EINVAL with err filled ---- */
+
+typedef struct dec {
+    api_error *err;
+    const api_limits *lim;
+} dec;
+
+static void join(char *dst, size_t cap, const char *path, const char *key)
+{
+    if (path[0])
+        snprintf(dst, cap, "%s.%s", path, key);
+    else
+        snprintf(dst, cap, "%s", key);
+}
+
+static void index_path(char *dst, size_t cap, const char *path, size_t i)
+{
+    snprintf(dst, cap, "%s[%zu]", path, i);
+}
+
+/* Sets a 422 error; fmt takes two strings: the field's name and `what`. */
+static int fail_(dec *d, const char *code, const char *field, const char *fmt, ...)
+    __attribute__((format(printf, 4, 5)));
+static int fail_(dec *d, const char *code, const char *field, const char *fmt, ...)
+{
+    char msg[sizeof d->err->message];
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(msg, sizeof msg, fmt, ap);
+    va_end(ap);
+    api_error_set(d->err, 422, code, field, "%s", msg);
+    return -EINVAL;
+}
+#define fail(d, code, field, fmt, what) \
+    fail_((d), (code), (field), fmt, (field)[0] ? (field) : "request", (what))
+
+static const char *type_name(const cJSON *item)
+{
+    if (cJSON_IsNumber(item)) return "a number";
+    if (cJSON_IsString(item)) return "a string";
+    if (cJSON_IsBool(item)) return "a boolean";
+    if (cJSON_IsNull(item)) return "null";
+    if (cJSON_IsArray(item)) return "an array";
+    if (cJSON_IsObject(item)) return "an object";
+    return "invalid";
+}
+
+/* Rejects keys not in `allowed` (NULL-terminated) and duplicate keys. */
+static int check_keys(dec *d, const cJSON *obj, const char *path, const char *const *allowed)
+{
+    char field[128];
+    for (const cJSON *c = obj->child; c; c = c->next) {
+        int known = 0;
+        for (const char *const *a = allowed; *a; a++)
+            if (c->string && strcmp(c->string, *a) == 0)
+                known = 1;
+        join(field, sizeof field, path, c->string ? c->string : "");
+        if (!known)
+            return fail(d, "unknown_field", field, "%s is not a field of this request%s", "");
+        for (const cJSON *e = obj->child; e != c; e = e->next)
+            if (strcmp(e->string, c->string) == 0)
+                return fail(d, "invalid_value", field, "%s appears more than once%s", "");
+    }
+    return 0;
+}
+
+static int expect_object(dec *d, const cJSON *item, const char *field)
+{
+    if (cJSON_IsObject(item))
+        return 0;
+    return fail(d, "invalid_type", field, "%s must be an object, not %s", type_name(item));
+}
+
+static int number(dec *d, const cJSON *item, const char *field, double *out)
+{
+    if (!cJSON_IsNumber(item))
+        return fail(d, "invalid_type", field, "%s must be a number, not %s", type_name(item));
+    if (!isfinite(item->valuedouble))
+        return fail(d, "invalid_value", field, "%s must be a finite number%s", "");
+    *out = item->valuedouble;
+    return 0;
+}
+
+/* A number with |v| <= bound. */
+static int bounded(dec *d, const cJSON *item, const char *field, double bound, double *out)
+{
+    int rc = number(d, item, field, out);
+    if (rc)
+        return rc;
+    if (fabs(*out) > bound) {
+        api_error_set(d->err, 422, "invalid_value", field, "%s must be between %g and %g", field,
+                      -bound, bound);
+        return -EINVAL;
+    }
+    return 0;
+}
+
+static int in_range(dec *d, const cJSON *item, const char *field, double lo, double hi,
+                    double *out)
+{
+    int rc = number(d, item, field, out);
+    if (rc)
+        return rc;
+    if (!(*out >= lo && *out <= hi)) {
+        api_error_set(d->err, 422, "invalid_value", field, "%s must be between %g and %g", field,
+                      lo, hi);
+        return -EINVAL;
+    }
+    return 0;
+}
+
+static int integer(dec *d, const cJSON *item, const char *field, double lo, double hi,
+                   const char *limit_code, double *out)
+{
+    int rc = number(d, item, field, out);
+    if (rc)
+        return rc;
+    if (*out != floor(*out))
+        return fail(d, "invalid_value", field, "%s must be a whole number%s", "");
+    if (*out < lo) {
+        api_error_set(d->err, 422, "invalid_value", field, "%s must be at least %.0f", field, lo);
+        return -EINVAL;
+    }
+    if (*out > hi) {
+        api_error_set(d->err, 422, limit_code, field, "%s must be at most %.0f", field, hi);
+        return -EINVAL;
+    }
+    return 0;
+}
+
+static int string(dec *d, const cJSON *item, const char *field, const char **out)
+{
+    if (!cJSON_IsString(item) || !item->valuestring)
+        return fail(d, "invalid_type", field, "%s must be a string, not %s", type_name(item));
+    *out = item->valuestring;
+    return 0;
+}
+
+/* An array of exactly four numbers with |v| <= bound. */
+static int four(dec *d, const cJSON *item, const char *field, double bound, double out[4])
+{
+    if (!cJSON_IsArray(item))
+        return fail(d, "invalid_type", field, "%s must be an array of 4 numbers, not %s",
+                    type_name(item));
+    if (cJSON_GetArraySize(item) != 4)
+        return fail(d, "invalid_value", field, "%s must have exactly 4 entries (M1..M4)%s", "");
+    char f[160];
+    size_t i = 0;
+    for (const cJSON *c = item->child; c; c = c->next, i++) {
+        index_path(f, sizeof f, field, i);
+        int rc = bounded(d, c, f, bound, &out[i]);
+        if (rc)
+            return rc;
+    }
+    return 0;
+}
+
+static const cJSON *member(const cJSON *obj, const char *key)
+{
+    return cJSON_GetObjectItemCaseSensitive(obj, key);
+}
+
+static int missing(dec *d, const char *field)
+{
+    return fail(d, "missing_field", field, "%s is required%s", "");
+}
+
+/* ---- sections ---- */
+
+static int decode_robot(dec *d, const cJSON *obj, robot_params *p)
+{
+    static const char *const keys[] = {"m0", "m1", "R", "rho", "l", "J0", "J1", "J2", NULL};
+    int rc = expect_object(d, obj, "robot");
+    if (!rc)
+        rc = check_keys(d, obj, "robot", keys);
+    for (int i = 0; !rc && i < ROBOT_PARAM_COUNT; i++) {
+        const cJSON *it = member(obj, robot_param_names[i]);
+        if (!it)
+            continue;
+        char f[64];
+        join(f, sizeof f, "robot", robot_param_names[i]);
+        double v;
+        rc = number(d, it, f, &v);
+        if (!rc && !(v > 0.0 && v <= 1e6)) {
+            api_error_set(d->err, 422, "invalid_value", f, "%s must be positive and at most 1e6", f);
+            rc = -EINVAL;
+        }
+        if (!rc)
+            *robot_param_ref(p, i) = v;
+    }
+    return rc;
+}
+
+static int decode_knots(dec *d, const cJSON *obj, torque_profile *p)
+{
+    const cJSON *t = member(obj, "t"), *v = member(obj, "values");
+    if (!t)
+        return missing(d, "torques.t");
+    if (!v)
+        return missing(d, "torques.values");
+    if (!cJSON_IsArray(t))
+        return fail(d, "invalid_type", "torques.t", "%s must be an array of times, not %s",
+                    type_name(t));
+    if (!cJSON_IsArray(v))
+        return fail(d, "invalid_type", "torques.values", "%s must be an array of [M1,M2,M3,M4], not %s",
+                    type_name(v));
+    size_t n = (size_t)cJSON_GetArraySize(t), nv = (size_t)cJSON_GetArraySize(v);
+    if (n == 0)
+        return fail(d, "invalid_value", "torques.t", "%s must have at least one knot%s", "");
+    if (n > d->lim->max_knots) {
+        api_error_set(d->err, 422, "limit_exceeded", "torques.t", "torques.t has %zu knots; the limit is %zu",
+                      n, d->lim->max_knots);
+        return -EINVAL;
+    }
+    if (nv != n) {
+        api_error_set(d->err, 422, "invalid_value", "torques.values",
+                      "torques.values has %zu entries but torques.t has %zu; they must match", nv, n);
+        return -EINVAL;
+    }
+    if (torque_profile_alloc_knots(p, n) != 0) {
+        api_error_set(d->err, 500, "internal", NULL, "out of memory");
+        return -ENOMEM;
+    }
+    char f[96];
+    size_t k = 0;
+    for (const cJSON *c = t->child; c; c = c->next, k++) {
+        index_path(f, sizeof f, "torques.t", k);
+        int rc = bounded(d, c, f, 1e9, &p->t[k]);
+        if (rc)
+            return rc;
+        if (k > 0 && !(p->t[k] > p->t[k - 1]))
+            return fail(d, "invalid_value", f, "%s must be greater than the knot before it%s", "");
+    }
+    k = 0;
+    for (const cJSON *c = v->child; c; c = c->next, k++) {
+        index_path(f, sizeof f, "torques.values", k);
+        int rc = four(d, c, f, 1e6, p->values[k]);
+        if (rc)
+            return rc;
+    }
+    return 0;
+}
+
+static int decode_torques(dec *d, const cJSON *obj, torque_profile *p)
+{
+    int rc = expect_object(d, obj, "torques");
+    if (rc)
+        return rc;
+    const cJSON *type = member(obj, "type");
+    const char *name;
+    if (!type)
+        return missing(d, "torques.type");
+    if ((rc = string(d, type, "torques.type", &name)))
+        return rc;
+    torque_kind kind;
+    if (torque_kind_parse(name, &kind) != 0)
+        return fail(d, "invalid_value", "torques.type",
+                    "%s must be one of constant, piecewise_constant, piecewise_linear, sine%s", "");
+    p->kind = kind;
+    switch (kind) {
+    case TORQUE_CONSTANT: {
+        static const char *const keys[] = {"type", "values", NULL};
+        if ((rc = check_keys(d, obj, "torques", keys)))
+            return rc;
+        const cJSON *v = member(obj, "values");
+        if (!v)
+            return missing(d, "torques.values");
+        return four(d, v, "torques.values", 1e6, p->constant);
+    }
+    case TORQUE_PIECEWISE_CONSTANT:
+    case TORQUE_PIECEWISE_LINEAR: {
+        static const char *const keys[] = {"type", "t", "values", NULL};
+        if ((rc = check_keys(d, obj, "torques", keys)))
+            return rc;
+        return decode_knots(d, obj, p);
+    }
+    case TORQUE_SINE: {
+        static const char *const keys[] = {"type", "offset", "amplitude", "frequency", "phase", NULL};
+        if ((rc = check_keys(d, obj, "torques", keys)))
+            return rc;
+        struct {
+            const char *key, *field;
+            double *dst, bound;
+            int required;
+        } parts[] = {
+            {"offset", "torques.offset", p->offset, 1e6, 0},
+            {"amplitude", "torques.amplitude", p->amplitude, 1e6, 1},
+            {"frequency", "torques.frequency", p->frequency, 1e4, 1},
+            {"phase", "torques.phase", p->phase, 1e6, 0},
+        };
+        for (size_t i = 0; i < sizeof parts / sizeof parts[0]; i++) {
+            const cJSON *it = member(obj, parts[i].key);
+            if (!it) {
+                if (parts[i].required)
+                    return missing(d, parts[i].field);
+                continue;
+            }
+            if (!cJSON_IsArray(it) || cJSON_GetArraySize(it) != 4) {
+                rc = four(d, it, parts[i].field, parts[i].bound, parts[i].dst);
+                return rc ? rc : -EINVAL;
+            }
+            char f[64];
+            size_t k = 0;
+            for (const cJSON *c = it->child; c; c = c->next, k++) {
+                index_path(f, sizeof f, parts[i].field, k);
+                if ((rc = bounded(d, c, f, parts[i].bound, &parts[i].dst[k])))
+                    return rc;
+            }
+        }
+        return 0;
+    }
+    }
+    return -EINVAL;
+}
+
+static int decode_initial(dec *d, const cJSON *obj, sim_initial *s)
+{
+    static const char *const keys[] = {"x", "y", "psi", "v_xi", "v_eta", "omega", NULL};
+    int rc = expect_object(d, obj, "initial");
+    if (!rc)
+        rc = check_keys(d, obj, "initial", keys);
+    for (int i = 0; !rc && i < SIM_INITIAL_COUNT; i++) {
+        const cJSON *it = member(obj, sim_initial_names[i]);
+        if (!it)
+            continue;
+        char f[64];
+        join(f, sizeof f, "initial", sim_initial_names[i]);
+        rc = bounded(d, it, f, 1e6, sim_initial_ref(s, i));
+    }
+    return rc;
+}
+
+static int decode_solver(dec *d, const cJSON *obj, sim_solver *s)
+{
+    static const char *const keys[] = {"rtol", "atol", "method", "max_steps", NULL};
+    int rc = expect_object(d, obj, "solver");
+    if (!rc)
+        rc = check_keys(d, obj, "solver", keys);
+    const cJSON *it;
+    if (!rc && (it = member(obj, "rtol")))
+        rc = in_range(d, it, "solver.rtol", 1e-14, 1e-2, &s->rtol);
+    if (!rc && (it = member(obj, "atol")))
+        rc = in_range(d, it, "solver.atol", 1e-16, 1.0, &s->atol);
+    if (!rc && (it = member(obj, "method"))) {
+        const char *m;
+        if (!(rc = string(d, it, "solver.method", &m))) {
+            if (strcmp(m, "adams") == 0)
+                s->method = SIM_ADAMS;
+            else if (strcmp(m, "bdf") == 0)
+                s->method = SIM_BDF;
+            else
+                rc = fail(d, "invalid_value", "solver.method", "%s must be adams or bdf%s", "");
+        }
+    }
+    if (!rc && (it = member(obj, "max_steps"))) {
+        double v;
+        rc = integer(d, it, "solver.max_steps", 1, (double)d->lim->max_steps, "limit_exceeded", &v);
+        if (!rc)
+            s->max_steps = (long)v;
+    }
+    return rc;
+}
+
+static int decode_model_name(dec *d, const cJSON *it, const char *field, dyn_model *m)
+{
+    const char *name;
+    int rc = string(d, it, field, &name);
+    if (rc)
+        return rc;
+    if (dyn_model_parse(name, m) != 0)
+        return fail(d, "unknown_model", field,
+                    "%s must be one of exact, approximate, approximate_nonholonomic%s", "");
+    return 0;
+}
+
+static int decode_models(dec *d, const cJSON *root, api_kind kind, api_request *out)
+{
+    if (kind == API_SIMULATE) {
+        const cJSON *it = member(root, "model");
+        out->model_count = 1;
+        out->models[0] = DYN_EXACT;
+        return it ? decode_model_name(d, it, "model", &out->models[0]) : 0;
+    }
+    const cJSON *arr = member(root, "models");
+    if (!arr) {
+        out->model_count = 2;
+        out->models[0] = DYN_EXACT;
+        out->models[1] = DYN_APPROXIMATE;
+        return 0;
+    }
+    if (!cJSON_IsArray(arr))
+        return fail(d, "invalid_type", "models", "%s must be an array of model names, not %s",
+                    type_name(arr));
+    int n = cJSON_GetArraySize(arr);
+    if (n < 2 || n > DYN_MODEL_COUNT)
+        return fail(d, "invalid_value", "models",
+                    "%s must name 2 or 3 different models, the reference first%s", "");
+    int i = 0;
+    char f[32];
+    for (const cJSON *c = arr->child; c; c = c->next, i++) {
+        index_path(f, sizeof f, "models", (size_t)i);
+        int rc = decode_model_name(d, c, f, &out->models[i]);
+        if (rc)
+            return rc;
+        for (int k = 0; k < i; k++)
+            if (out->models[k] == out->models[i])
+                return fail(d, "invalid_value", f, "%s repeats a model already listed%s", "");
+    }
+    out->model_count = n;
+    return 0;
+}
+
+int api_request_decode_tree(const cJSON *root, api_kind kind, const api_limits *lim,
+                            api_request *out, api_error *err)
+{
+    static const char *const keys_simulate[] = {"model", "robot", "torques", "initial",
+                                                "t_end", "samples", "solver", NULL};
+    static const char *const keys_compare[] = {"models", "robot", "torques", "initial",
+                                               "t_end", "samples", "solver", NULL};
+    dec d = {.err = err, .lim = lim};
+    memset(out, 0, sizeof *out);
+    out->kind = kind;
+    sim_request_init(&out->sim);
+    out->sim.solver.max_steps = lim->max_steps;
+    out->sim.solver.max_wall_s = lim->deadline_s;
+
+    if (!cJSON_IsObject(root))
+        return fail(&d, "invalid_type", "", "the %s must be a JSON object, not %s", type_name(root));
+    int rc = check_keys(&d, root, "", kind == API_SIMULATE ? keys_simulate : keys_compare);
+    if (!rc)
+        rc = decode_models(&d, root, kind, out);
+    const cJSON *it;
+    if (!rc && (it = member(root, "robot")))
+        rc = decode_robot(&d, it, &out->sim.robot);
+    if (!rc) {
+        robot_coeffs c;
+        if (robot_coeffs_compute(&out->sim.robot, &c) != 0)
+            rc = fail(&d, "invalid_value", "robot",
+                      "%s parameters give a singular or overflowing inertia matrix%s", "");
+    }
+    if (!rc) {
+        it = member(root, "torques");
+        rc = it ? decode_torques(&d, it, &out->sim.torques) : missing(&d, "torques");
+    }
+    if (!rc && (it = member(root, "initial")))
+        rc = decode_initial(&d, it, &out->sim.initial);
+    if (!rc) {
+        it = member(root, "t_end");
+        if (!it) {
+            rc = missing(&d, "t_end");
+        } else if (!(rc = number(&d, it, "t_end", &out->sim.t_end))) {
+            if (!(out->sim.t_end > 0.0))
+                rc = fail(&d, "invalid_value", "t_end", "%s must be positive (seconds)%s", "");
+            else if (out->sim.t_end > lim->max_t_end) {
+                api_error_set(err, 422, "limit_exceeded", "t_end", "t_end must be at most %g s",
+                              lim->max_t_end);
+                rc = -EINVAL;
+            }
+        }
+    }
+    if (!rc && (it = member(root, "samples"))) {
+        double v;
+        rc = integer(&d, it, "samples", 2, (double)lim->max_samples, "limit_exceeded", &v);
+        if (!rc)
+            out->sim.samples = (size_t)v;
+    }
+    if (!rc && (it = member(root, "solver")))
+        rc = decode_solver(&d, it, &out->sim.solver);
+    return rc;
+}
+
+int api_request_decode(const char *body, size_t len, api_kind kind, const api_limits *lim,
+                       api_request *out, api_error *err)
+{
+    memset(out, 0, sizeof *out);
+    sim_request_init(&out->sim);
+    size_t bad = 0, start = 0;
+    while (start < len && (body[start] == ' ' || body[start] == '\t' || body[start] == '\n' ||
+                           body[start] == '\r'))
+        start++;
+    if (start == len) {
+        api_error_set(err, 400, "invalid_json", NULL, "the request body is empty; send a JSON object");
+        return -EINVAL;
+    }
+    if (api_text_check(body, len, &bad) != 0) {
+        api_error_set(err, 400, "invalid_json", NULL,
+                      "the request body is not valid UTF-8 text (bad or control byte at offset %zu)", bad);
+        return -EINVAL;
+    }
+    /* cJSON wants a NUL-terminated buffer it may read one past the end of. */
+    char *copy = malloc(len + 1);
+    if (!copy) {
+        api_error_set(err, 500, "internal", NULL, "out of memory");
+        return -ENOMEM;
+    }
+    memcpy(copy, body, len);
+    copy[len] = '\0';
+    const char *end = NULL;
+    cJSON *root = cJSON_ParseWithLengthOpts(copy, len, &end, 0);
+    int rc;
+    if (!root) {
+        size_t at = end && end >= copy ? (size_t)(end - copy) : 0;
+        api_error_set(err, 400, "invalid_json", NULL, "the request body is not valid JSON (error near byte %zu)",
+                      at);
+        rc = -EINVAL;
+        goto cleanup;
+    }
+    while (end && *end && (*end == ' ' || *end == '\t' || *end == '\n' || *end == '\r'))
+        end++;
+    if (!end || end != copy + len) {
+        api_error_set(err, 400, "invalid_json", NULL,
+                      "the request body has extra text after the JSON value (at byte %zu)",
+                      end ? (size_t)(end - copy) : 0);
+        rc = -EINVAL;
+        goto cleanup;
+    }
+    sim_request_free(&out->sim);
+    rc = api_request_decode_tree(root, kind, lim, out, err);
+cleanup:
+    cJSON_Delete(root);
+    free(copy);
+    return rc;
+}
+
+void api_request_free(api_request *r)
+{
+    if (r)
+        sim_request_free(&r->sim);
+}
