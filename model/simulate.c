@@ -114,6 +114,7 @@ size_t sim_result_bytes(dyn_model m, size_t samples)
     return (size_t)series_count_of(m) * samples * sizeof(double);
 }
 
+static void set_error(sim_error *err, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
 static void set_error(sim_error *err, const char *fmt, ...)
 {
     if (!err)
@@ -379,9 +380,11 @@ int sim_run(const sim_request *req, dyn_model model, sim_result *out, sim_error 
      * the state cannot change measurably there, and CVODE refuses a tout
      * that close to t0. */
     const double tiny = 64.0 * DBL_EPSILON * req->t_end;
+    /* CVodeReInit keeps the old stop time (and 6.4 has no way to clear it),
+     * so a stop time is always set: the segment's end or t_end. */
     double seg_end = torque_segment_end(&req->torques, s.segment);
-    if (seg_end < req->t_end)
-        CHECK_SUN(CVodeSetStopTime(mem, seg_end));
+    double stop = seg_end < req->t_end ? seg_end : req->t_end;
+    CHECK_SUN(CVodeSetStopTime(mem, stop));
 
     for (size_t j = 1; j < N; j++) {
         const double tout = j == N - 1 ? req->t_end : req->t_end * (double)j / (double)(N - 1);
@@ -392,8 +395,8 @@ int sim_run(const sim_request *req, dyn_model model, sim_result *out, sim_error 
                 s.segment++;
                 seg_end = torque_segment_end(&req->torques, s.segment);
                 CHECK_SUN(CVodeReInit(mem, t, y));
-                if (seg_end < req->t_end)
-                    CHECK_SUN(CVodeSetStopTime(mem, seg_end));
+                stop = seg_end < req->t_end ? seg_end : req->t_end;
+                CHECK_SUN(CVodeSetStopTime(mem, stop));
                 st.restarts++;
                 continue;
             }
@@ -423,7 +426,7 @@ int sim_run(const sim_request *req, dyn_model model, sim_result *out, sim_error 
                 goto cleanup;
             }
             if (flag == CV_TSTOP_RETURN)
-                t = seg_end; /* exactly, so the restart test above fires */
+                t = stop; /* exactly, so the restart test above fires */
             if (!all_finite(yv, n)) {
                 set_error(err, "the solution became non-finite at t = %.6g s", t);
                 rc = -EDOM;

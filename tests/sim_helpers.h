@@ -1,0 +1,40 @@
+/* sim_helpers.h - building requests and reading results in the C tests. */
+#ifndef MECANUM_SIM_HELPERS_H
+#define MECANUM_SIM_HELPERS_H
+
+#include <stdio.h>
+#include <stdlib.h>
+
+#include "simulate.h"
+
+static inline sim_request constant_request(double M1, double M2, double M3, double M4,
+                                           double t_end, size_t samples, double rtol)
+{
+    sim_request r;
+    sim_request_init(&r);
+    r.torques.kind = TORQUE_CONSTANT;
+    r.torques.constant[0] = M1, r.torques.constant[1] = M2;
+    r.torques.constant[2] = M3, r.torques.constant[3] = M4;
+    r.t_end = t_end;
+    r.samples = samples;
+    r.solver.rtol = rtol;
+    r.solver.atol = rtol * 1e-3;
+    return r;
+}
+
+/* Runs or aborts the test program: a failed solve is a broken test setup. */
+static inline sim_result run_or_die(const sim_request *req, dyn_model m)
+{
+    sim_result res;
+    sim_error err;
+    int rc = sim_run(req, m, &res, &err);
+    if (rc != 0) {
+        fprintf(stderr, "sim_run(%s) failed: %d %s\n", dyn_model_name(m), rc, err.message);
+        exit(1);
+    }
+    return res;
+}
+
+#define SERIES(res, s) sim_result_series(&(res), (s))
+
+#endif
