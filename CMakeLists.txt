@@ -45,6 +45,7 @@ endif()
 add_subdirectory(model)
 add_subdirectory(api)
 add_subdirectory(cli)
+add_subdirectory(server)
 
 include(CTest)
 if(BUILD_TESTING)

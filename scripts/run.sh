@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
-# Sets up, builds, and runs the main job: the paper's Figure 4 case.
+# Sets up, builds, and starts mecanum-server with the page on http://localhost:8080
+# (extra arguments go to the server; see build/server/mecanum-server --help).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/setup.sh build
 scripts/build.sh
-exec "${BUILD_DIR:-build}"/cli/mecanum-sim compare examples/figure4-compare.json
+exec "${BUILD_DIR:-build}"/server/mecanum-server --static static "$@"

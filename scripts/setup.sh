@@ -5,7 +5,7 @@ set -euo pipefail
 what=${1:-build}
 pkgs=(gcc make cmake pkg-config libsundials-dev libcjson-dev libmicrohttpd-dev)
 if [ "$what" = test ]; then
-  pkgs+=(libcurl4-openssl-dev curl clang)
+  pkgs+=(libcurl4-openssl-dev curl)
 fi
 missing=()
 for p in "${pkgs[@]}"; do

@@ -1,0 +1,38 @@
+/*
+ * config.h - mecanum-server settings from flags and environment variables.
+ *
+ * Each setting has a flag and a variable (--port / MECANUM_PORT, ...); a
+ * flag wins over the variable, the variable over the default.  `--help`
+ * prints them all with their defaults (config_usage).
+ */
+#ifndef MECANUM_CONFIG_H
+#define MECANUM_CONFIG_H
+
+#include <stdio.h>
+
+#include "../api/request.h"
+
+typedef struct server_config {
+    int port;               /* 0: ephemeral */
+    char bind[64];          /* IPv4 address */
+    unsigned workers, queue;
+    char static_dir[4096];
+    size_t max_body;
+    api_limits limits;      /* max_samples, max_t_end, deadline_s, ... */
+    unsigned connection_timeout_s;
+    unsigned max_connections, per_ip_limit; /* 0: no per-IP limit */
+    char cors_origin[256];  /* empty: no CORS headers */
+    char served_by[128];    /* X-Served-By value */
+    char port_file[4096];   /* if set, the bound port is written here */
+    double grace_s;         /* shutdown: how long in-flight work may finish */
+    int quiet;
+} server_config;
+
+/*
+ * Fills *c from defaults, the environment, then argv.  Returns 0; 1 when
+ * --help was printed to `out`; -EINVAL with a message on `err` for a bad
+ * flag or value.
+ */
+int config_load(server_config *c, int argc, char **argv, FILE *out, FILE *err);
+
+#endif

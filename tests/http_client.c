@@ -1,0 +1,173 @@
+/* http_client.c - see http_client.h. */
+#include "http_client.h"
+
+#include <curl/curl.h>
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <strings.h>
+#include <sys/wait.h>
+#include <time.h>
+#include <unistd.h>
+
+int server_spawn(test_server *s, const char *binary, const char *const *args)
+{
+    static int seq;
+    snprintf(s->port_file, sizeof s->port_file, "/tmp/mecanum-test-%d-%d.port", (int)getpid(), seq++);
+    unlink(s->port_file);
+    const char *argv[64];
+    int n = 0;
+    argv[n++] = binary;
+    for (int i = 0; args && args[i] && n < 58; i++)
+        argv[n++] = args[i];
+    argv[n++] = "--port";
+    argv[n++] = "0";
+    argv[n++] = "--port-file";
+    argv[n++] = s->port_file;
+    argv[n] = NULL;
+    s->pid = fork();
+    if (s->pid < 0)
+        return -1;
+    if (s->pid == 0) {
+        execv(binary, (char *const *)argv);
+        _exit(127);
+    }
+    for (int i = 0; i < 500; i++) { /* up to 5 s */
+        FILE *f = fopen(s->port_file, "r");
+        if (f) {
+            int port = 0;
+            int ok = fscanf(f, "%d", &port) == 1 && port > 0;
+            fclose(f);
+            if (ok) {
+                s->port = port;
+                return 0;
+            }
+        }
+        int st;
+        if (waitpid(s->pid, &st, WNOHANG) == s->pid)
+            return -1;
+        usleep(10000);
+    }
+    return -1;
+}
+
+int server_terminate(test_server *s)
+{
+    kill(s->pid, SIGTERM);
+    int st = 0;
+    if (waitpid(s->pid, &st, 0) != s->pid)
+        return -1;
+    unlink(s->port_file);
+    return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+}
+
+typedef struct sink {
+    char *data;
+    size_t len;
+    char *headers;
+    size_t hlen, hcap;
+} sink;
+
+static size_t on_body(char *p, size_t size, size_t n, void *ud)
+{
+    sink *s = ud;
+    size_t k = size * n;
+    char *q = realloc(s->data, s->len + k + 1);
+    if (!q)
+        return 0;
+    memcpy(q + s->len, p, k);
+    s->len += k;
+    q[s->len] = '\0';
+    s->data = q;
+    return k;
+}
+
+static size_t on_header(char *p, size_t size, size_t n, void *ud)
+{
+    sink *s = ud;
+    size_t k = size * n;
+    if (s->hlen + k + 1 < s->hcap) {
+        memcpy(s->headers + s->hlen, p, k);
+        s->hlen += k;
+        s->headers[s->hlen] = '\0';
+    }
+    return k;
+}
+
+int http_request(int port, const char *method, const char *path, const char *body,
+                 const char *const *extra_headers, http_reply *r)
+{
+    memset(r, 0, sizeof *r);
+    CURL *c = curl_easy_init();
+    if (!c)
+        return -1;
+    char url[2048];
+    snprintf(url, sizeof url, "http://127.0.0.1:%d%s", port, path);
+    sink s = {.headers = r->headers, .hcap = sizeof r->headers};
+    struct curl_slist *hl = NULL;
+    for (int i = 0; extra_headers && extra_headers[i]; i++)
+        hl = curl_slist_append(hl, extra_headers[i]);
+    curl_easy_setopt(c, CURLOPT_URL, url);
+    curl_easy_setopt(c, CURLOPT_PATH_AS_IS, 1L);
+    curl_easy_setopt(c, CURLOPT_CUSTOMREQUEST, method);
+    if (strcmp(method, "HEAD") == 0)
+        curl_easy_setopt(c, CURLOPT_NOBODY, 1L);
+    if (body) {
+        curl_easy_setopt(c, CURLOPT_POSTFIELDS, body);
+        curl_easy_setopt(c, CURLOPT_POSTFIELDSIZE, (long)strlen(body));
+    }
+    curl_easy_setopt(c, CURLOPT_HTTPHEADER, hl);
+    curl_easy_setopt(c, CURLOPT_WRITEFUNCTION, on_body);
+    curl_easy_setopt(c, CURLOPT_WRITEDATA, &s);
+    curl_easy_setopt(c, CURLOPT_HEADERFUNCTION, on_header);
+    curl_easy_setopt(c, CURLOPT_HEADERDATA, &s);
+    curl_easy_setopt(c, CURLOPT_TIMEOUT, 60L);
+    curl_easy_setopt(c, CURLOPT_NOSIGNAL, 1L);
+    CURLcode rc = curl_easy_perform(c);
+    if (rc == CURLE_OK) {
+        curl_easy_getinfo(c, CURLINFO_RESPONSE_CODE, &r->status);
+        curl_easy_getinfo(c, CURLINFO_TOTAL_TIME, &r->seconds);
+    }
+    r->body = s.data ? s.data : calloc(1, 1);
+    r->len = s.len;
+    curl_slist_free_all(hl);
+    curl_easy_cleanup(c);
+    return rc == CURLE_OK ? 0 : -1;
+}
+
+int http_post_json(int port, const char *path, const char *body, http_reply *r)
+{
+    static const char *const h[] = {"Content-Type: application/json", NULL};
+    return http_request(port, "POST", path, body, h, r);
+}
+
+void http_reply_free(http_reply *r)
+{
+    free(r->body);
+    r->body = NULL;
+}
+
+int http_header(const http_reply *r, const char *name, char *value, size_t cap)
+{
+    size_t n = strlen(name);
+    for (const char *line = r->headers; *line;) {
+        const char *end = strstr(line, "\r\n");
+        size_t len = end ? (size_t)(end - line) : strlen(line);
+        if (len > n && strncasecmp(line, name, n) == 0 && line[n] == ':') {
+            const char *v = line + n + 1;
+            while (*v == ' ')
+                v++;
+            size_t vl = len - (size_t)(v - line);
+            if (vl >= cap)
+                vl = cap - 1;
+            memcpy(value, v, vl);
+            value[vl] = '\0';
+            return 0;
+        }
+        line += len + (end ? 2 : 0);
+        if (!end)
+            break;
+    }
+    return -1;
+}

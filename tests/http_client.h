@@ -1,0 +1,43 @@
+/*
+ * http_client.h - for the integration tests: start the real mecanum-server
+ * on an ephemeral port (--port 0 --port-file), talk to it with libcurl over
+ * loopback, stop it with SIGTERM and collect its exit status.
+ */
+#ifndef MECANUM_HTTP_CLIENT_H
+#define MECANUM_HTTP_CLIENT_H
+
+#include <stddef.h>
+#include <sys/types.h>
+
+typedef struct test_server {
+    pid_t pid;
+    int port;
+    char port_file[64];
+} test_server;
+
+/* Starts `binary` with args (NULL-terminated) plus --port 0 --port-file;
+ * waits until it listens. Returns 0 or -1. */
+int server_spawn(test_server *s, const char *binary, const char *const *args);
+/* SIGTERM, wait; returns the exit status (or -1 on a signal death). */
+int server_terminate(test_server *s);
+
+typedef struct http_reply {
+    long status;
+    char *body;    /* NUL-terminated; free with http_reply_free */
+    size_t len;
+    char headers[4096];
+    double seconds;
+} http_reply;
+
+/* method "GET"/"POST"/...; body may be NULL; extra_headers NULL-terminated
+ * or NULL.  Returns 0 when a reply arrived (any status), -1 on a transport
+ * error. */
+int http_request(int port, const char *method, const char *path, const char *body,
+                 const char *const *extra_headers, http_reply *r);
+/* POST JSON with Content-Type: application/json. */
+int http_post_json(int port, const char *path, const char *body, http_reply *r);
+void http_reply_free(http_reply *r);
+/* Case-insensitive header lookup in r->headers; copies the value. */
+int http_header(const http_reply *r, const char *name, char *value, size_t cap);
+
+#endif
