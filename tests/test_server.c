@@ -15,6 +15,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include "catalog.h"
@@ -276,6 +277,15 @@ static void *concurrent_post(void *arg)
     return NULL;
 }
 
+/* Starts n threads, each POSTing `body` to /api/v1/compare once. */
+static void start_posts(conc *c, pthread_t *th, int n, int port, const char *body)
+{
+    for (int i = 0; i < n; i++) {
+        c[i] = (conc){.port = port, .body = body};
+        pthread_create(&th[i], NULL, concurrent_post, &c[i]);
+    }
+}
+
 static void test_concurrent(void)
 {
     test_server s;
@@ -289,10 +299,7 @@ static void test_concurrent(void)
     enum { N = 50 };
     conc c[N];
     pthread_t th[N];
-    for (int i = 0; i < N; i++) {
-        c[i] = (conc){.port = s.port, .body = FIG4};
-        pthread_create(&th[i], NULL, concurrent_post, &c[i]);
-    }
+    start_posts(c, th, N, s.port, FIG4);
     int same = 0, ok = 0;
     for (int i = 0; i < N; i++) {
         pthread_join(th[i], NULL);
@@ -316,10 +323,7 @@ static void test_full_queue_and_recovery(void)
     enum { N = 8 };
     conc c[N];
     pthread_t th[N];
-    for (int i = 0; i < N; i++) {
-        c[i] = (conc){.port = s.port, .body = SLOW_COMPARE};
-        pthread_create(&th[i], NULL, concurrent_post, &c[i]);
-    }
+    start_posts(c, th, N, s.port, SLOW_COMPARE);
     int ok = 0, busy = 0;
     for (int i = 0; i < N; i++) {
         pthread_join(th[i], NULL);
@@ -372,6 +376,44 @@ static void test_deadline(void)
     CHECK(server_terminate(&s) == 0);
 }
 
+static void test_cors_and_help(void)
+{
+    test_server s;
+    const char *args[] = {"--cors-origin", "https://lab.example", "--quiet", NULL};
+    CHECK(server_spawn(&s, binary, args) == 0);
+    http_reply r;
+    char v[128];
+    CHECK(http_request(s.port, "OPTIONS", "/api/v1/compare", NULL, NULL, &r) == 0 && r.status == 204);
+    CHECK(http_header(&r, "Access-Control-Allow-Methods", v, sizeof v) == 0 && strstr(v, "POST"));
+    http_reply_free(&r);
+    CHECK(http_request(s.port, "GET", "/api/v1/models", NULL, NULL, &r) == 0 && r.status == 200);
+    CHECK(http_header(&r, "Access-Control-Allow-Origin", v, sizeof v) == 0 &&
+          strcmp(v, "https://lab.example") == 0);
+    http_reply_free(&r);
+    CHECK(server_terminate(&s) == 0);
+    /* without --cors-origin: no CORS header */
+    const char *plain[] = {"--quiet", NULL};
+    CHECK(server_spawn(&s, binary, plain) == 0);
+    CHECK(http_request(s.port, "GET", "/api/v1/models", NULL, NULL, &r) == 0 && r.status == 200);
+    CHECK(http_header(&r, "Access-Control-Allow-Origin", v, sizeof v) != 0);
+    http_reply_free(&r);
+    CHECK(server_terminate(&s) == 0);
+    /* --help lists every option with its variable; a bad value exits 2 */
+    char cmd[512];
+    snprintf(cmd, sizeof cmd, "%s --help | grep -c -- '--[a-z-]* *MECANUM_'", binary);
+    FILE *f = popen(cmd, "r");
+    int n = 0;
+    CHECK(f && fscanf(f, "%d", &n) == 1 && n >= 15);
+    if (f)
+        pclose(f);
+    snprintf(cmd, sizeof cmd, "%s --workers 0 2>/dev/null", binary);
+    int st = system(cmd);
+    CHECK(WIFEXITED(st) && WEXITSTATUS(st) == 2);
+    snprintf(cmd, sizeof cmd, "MECANUM_PORT=notaport %s 2>/dev/null", binary);
+    st = system(cmd);
+    CHECK(WIFEXITED(st) && WEXITSTATUS(st) == 2);
+}
+
 static void test_graceful_shutdown(void)
 {
     test_server s;
@@ -380,10 +422,7 @@ static void test_graceful_shutdown(void)
     enum { N = 3 };
     conc c[N];
     pthread_t th[N];
-    for (int i = 0; i < N; i++) {
-        c[i] = (conc){.port = s.port, .body = SLOW_COMPARE};
-        pthread_create(&th[i], NULL, concurrent_post, &c[i]);
-    }
+    start_posts(c, th, N, s.port, SLOW_COMPARE);
     usleep(300000); /* in flight */
     CHECK(server_terminate(&s) == 0); /* exit 0 after answering them */
     for (int i = 0; i < N; i++) {
@@ -425,6 +464,7 @@ int main(int argc, char **argv)
     test_concurrent();
     test_full_queue_and_recovery();
     test_deadline();
+    test_cors_and_help();
     test_graceful_shutdown();
     char cmd[200];
     snprintf(cmd, sizeof cmd, "rm -rf %s", static_dir);
