@@ -20,3 +20,8 @@ add_executable(test_server test_server.c http_client.c)
 target_link_libraries(test_server PRIVATE mecanum_api CURL::libcurl Threads::Threads)
 add_test(NAME test_server COMMAND test_server $<TARGET_FILE:mecanum-server>)
 set_tests_properties(test_server PROPERTIES TIMEOUT 300)
+
+# The explorer page in Debian's chromium; screenshots land in build/artifacts/.
+add_test(NAME test_browser COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/browser/run.sh
+         $<TARGET_FILE:mecanum-server> ${CMAKE_SOURCE_DIR}/static ${CMAKE_BINARY_DIR}/artifacts)
+set_tests_properties(test_browser PROPERTIES TIMEOUT 600)

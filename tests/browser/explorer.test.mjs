@@ -1,0 +1,247 @@
+// Browser tests of the explorer page: Debian's chromium driven by
+// playwright-core, against the real mecanum-server on an ephemeral port.
+//
+// Environment: MECANUM_SERVER (server binary), MECANUM_STATIC (static dir),
+// ARTIFACT_DIR (where screenshots go; under the build directory).
+import { test, before, after } from 'node:test';
+import assert from 'node:assert/strict';
+import { spawn } from 'node:child_process';
+import { mkdtempSync, readFileSync, existsSync, mkdirSync } from 'node:fs';
+import { tmpdir } from 'node:os';
+import { join } from 'node:path';
+import { chromium } from 'playwright-core';
+
+const SERVER = process.env.MECANUM_SERVER;
+const STATIC = process.env.MECANUM_STATIC;
+const ARTIFACTS = process.env.ARTIFACT_DIR || join(tmpdir(), 'mecanum-artifacts');
+let server, port, browser;
+
+async function startServer() {
+  const dir = mkdtempSync(join(tmpdir(), 'mecanum-browser-'));
+  const portFile = join(dir, 'port');
+  const proc = spawn(SERVER, ['--port', '0', '--port-file', portFile, '--static', STATIC, '--quiet', '--workers', '2'],
+    { stdio: ['ignore', 'inherit', 'inherit'] });
+  for (let i = 0; i < 500; i++) {
+    if (existsSync(portFile)) {
+      const p = Number(readFileSync(portFile, 'utf8'));
+      if (p > 0) return [proc, p];
+    }
+    await new Promise((r) => setTimeout(r, 10));
+  }
+  proc.kill('SIGKILL');
+  throw new Error('server did not start');
+}
+
+before(async () => {
+  assert.ok(SERVER && STATIC, 'set MECANUM_SERVER and MECANUM_STATIC');
+  mkdirSync(ARTIFACTS, { recursive: true });
+  [server, port] = await startServer();
+  browser = await chromium.launch({
+    executablePath: '/usr/bin/chromium',
+    args: ['--headless', '--no-sandbox', '--disable-gpu', '--disable-background-networking',
+      '--disable-component-update', '--disable-sync', '--no-first-run'],
+  });
+});
+
+after(async () => {
+  if (browser) await browser.close();
+  if (server) {
+    const done = new Promise((r) => server.on('exit', (code) => r(code)));
+    server.kill('SIGTERM');
+    assert.equal(await done, 0, 'server exits 0 after SIGTERM');
+  }
+});
+
+// A page with console errors and failed requests recorded.
+async function openPage(path = '/') {
+  const context = await browser.newContext({ viewport: { width: 1400, height: 1000 }, acceptDownloads: true });
+  const page = await context.newPage();
+  const problems = [];
+  page.on('console', (m) => { if (m.type() === 'error') problems.push(`console: ${m.text()}`); });
+  page.on('pageerror', (e) => problems.push(`pageerror: ${e.message}`));
+  page.on('requestfailed', (r) => problems.push(`requestfailed: ${r.url()}`));
+  page.on('response', (r) => { if (r.status() >= 400 && !r.url().includes('/api/')) problems.push(`HTTP ${r.status()}: ${r.url()}`); });
+  await page.goto(`http://127.0.0.1:${port}${path}`);
+  return { page, context, problems };
+}
+
+const waitDone = (page) => page.waitForFunction(() => /^Done/.test(document.getElementById('status').textContent), null, { timeout: 30000 });
+
+// Number of line traces Plotly drew in a plot, and the on-screen extent (px)
+// of the largest (Plotly drops collinear points, so points are no measure).
+async function plotLines(page, id) {
+  return page.evaluate((pid) => {
+    const paths = [...document.querySelectorAll(`#${pid} .scatterlayer .trace path.js-line`)];
+    const extent = paths.map((p) => { const b = p.getBBox(); return Math.max(b.width, b.height); });
+    return { traces: paths.length, extent: Math.max(0, ...extent) };
+  }, id);
+}
+
+// Pixels of each model colour on the animation canvas.
+async function canvasColours(page) {
+  return page.evaluate(() => {
+    const cv = document.getElementById('robot-view');
+    const d = cv.getContext('2d').getImageData(0, 0, cv.width, cv.height).data;
+    const want = { exact: [0x1b, 0x5e, 0x20], approximate: [0xc6, 0x28, 0x28], approximate_nonholonomic: [0x15, 0x65, 0xc0] };
+    const count = { exact: 0, approximate: 0, approximate_nonholonomic: 0, nonWhite: 0 };
+    for (let i = 0; i < d.length; i += 4) {
+      if (d[i] < 250 || d[i + 1] < 250 || d[i + 2] < 250) count.nonWhite++;
+      for (const [m, c] of Object.entries(want))
+        if (Math.abs(d[i] - c[0]) < 40 && Math.abs(d[i + 1] - c[1]) < 40 && Math.abs(d[i + 2] - c[2]) < 40) count[m]++;
+    }
+    return count;
+  });
+}
+
+test('every preset loads with one click, runs, and draws plots and the top view', async () => {
+  const { page, context, problems } = await openPage();
+  await waitDone(page);
+  const ids = await page.$$eval('#presets button', (bs) => bs.map((b) => b.dataset.preset));
+  assert.ok(ids.includes('figure4') && ids.includes('figure6') && ids.includes('figure7'), ids.join());
+  assert.ok(ids.length >= 5);
+  for (const id of ids) {
+    await page.evaluate(() => { document.getElementById('status').textContent = ''; });
+    await page.click(`#presets button[data-preset="${id}"]`);
+    await waitDone(page);
+    const path = await plotLines(page, 'plot-path');
+    assert.equal(path.traces, 3, `${id}: three models on the trajectory plot`);
+    assert.ok(path.extent > 100, `${id}: the path spans ${path.extent} px`);
+    for (const plot of ['plot-xy', 'plot-psi', 'plot-wheels', 'plot-energy', 'plot-residual', 'plot-divergence'])
+      assert.ok((await plotLines(page, plot)).traces > 0, `${id}: ${plot} drew`);
+    const px = await canvasColours(page);
+    assert.ok(px.nonWhite > 2000, `${id}: canvas drew ${px.nonWhite} pixels`);
+    assert.ok(px.exact > 50 && px.approximate_nonholonomic > 20, `${id}: model colours on canvas ${JSON.stringify(px)}`);
+    if (id === 'figure4') {
+      await page.screenshot({ path: join(ARTIFACTS, 'figure4-comparison.png'), fullPage: true });
+      await page.evaluate(() => { const s = document.getElementById('scrubber'); s.value = '900'; s.dispatchEvent(new Event('input')); });
+      await page.locator('#robot-view').screenshot({ path: join(ARTIFACTS, 'figure4-topview.png') });
+      // the circle and the spiral end far apart: the divergence summary says so
+      const summary = await page.textContent('#summary');
+      assert.match(summary, /approximate: ends [0-9.e-]+ m from exact/);
+    }
+  }
+  assert.deepEqual(problems, []);
+  await context.close();
+});
+
+test('switching models overlays them; one model runs alone', async () => {
+  const { page, context, problems } = await openPage();
+  await waitDone(page);
+  await page.uncheck('input[value="approximate_nonholonomic"]');
+  await page.click('#run');
+  await waitDone(page);
+  assert.equal((await plotLines(page, 'plot-path')).traces, 2);
+  await page.uncheck('input[value="approximate"]');
+  await page.click('#run');
+  await waitDone(page);
+  assert.equal((await plotLines(page, 'plot-path')).traces, 1);
+  assert.equal((await plotLines(page, 'plot-forces')).traces, 4, 'exact alone shows F1..F4');
+  await page.check('input[value="approximate"]');
+  await page.check('input[value="approximate_nonholonomic"]');
+  await page.click('#run');
+  await waitDone(page);
+  assert.equal((await plotLines(page, 'plot-path')).traces, 3);
+  assert.deepEqual(problems, []);
+  await context.close();
+});
+
+test("an invalid field shows the server's message next to it", async () => {
+  const { page, context } = await openPage();
+  await waitDone(page);
+  await page.click('summary:has-text("Robot parameters")');
+  await page.fill('#robot-m0', '-3');
+  await page.click('#run');
+  await page.waitForSelector('#robot-m0[aria-invalid="true"]');
+  const msg = await page.locator('#robot-m0 + .field-error').textContent();
+  assert.match(msg, /robot\.m0 must be positive/);
+  assert.match(await page.textContent('#status'), /refused/);
+  // a knot out of order, in the piecewise editor
+  await page.fill('#robot-m0', '3.1');
+  await page.selectOption('#torque-type', 'piecewise_constant');
+  await page.fill('[data-field="torques.t[1]"]', '0');
+  await page.click('#run');
+  await page.waitForSelector('[data-field="torques.t[1]"][aria-invalid="true"]');
+  assert.match(await page.textContent('#torque-editor .field-error'), /torques\.t\[1\] must be greater/);
+  await context.close();
+});
+
+test('a shared URL reproduces the scenario', async () => {
+  const { page, context } = await openPage();
+  await waitDone(page);
+  await page.click('#presets button[data-preset="sine"]');
+  await waitDone(page);
+  await page.fill('#time-t_end', '2.5');
+  await page.fill('[data-field="torques.amplitude[2]"]', '0.3');
+  await page.click('#run');
+  await waitDone(page);
+  const url = page.url();
+  assert.match(url, /#scenario=/);
+  const first = await page.evaluate(() => window.mecanumApp.response.runs.exact.series.x.slice(-3));
+  const other = await openPage(new URL(url).pathname + new URL(url).hash);
+  await waitDone(other.page);
+  assert.equal(await other.page.inputValue('#time-t_end'), '2.5');
+  assert.equal(await other.page.inputValue('[data-field="torques.amplitude[2]"]'), '0.3');
+  const again = await other.page.evaluate(() => window.mecanumApp.response.runs.exact.series.x.slice(-3));
+  assert.deepEqual(again, first);
+  assert.deepEqual(other.problems, []);
+  await other.context.close();
+  await context.close();
+});
+
+test('CSV and JSON downloads contain the series', async () => {
+  const { page, context } = await openPage();
+  await waitDone(page);
+  const [csv] = await Promise.all([page.waitForEvent('download'), page.click('#download-csv')]);
+  const text = readFileSync(await csv.path(), 'utf8');
+  const lines = text.trim().split('\n');
+  assert.match(lines[0], /^model,t,x,y,psi,v_xi,v_eta,omega,w1,w2,w3,w4,M1,M2,M3,M4,kinetic_energy,work,constraint_residual/);
+  assert.equal(lines.length, 1 + 3 * 2001, 'three runs of 2001 samples');
+  const [json] = await Promise.all([page.waitForEvent('download'), page.click('#download-json')]);
+  const doc = JSON.parse(readFileSync(await json.path(), 'utf8'));
+  assert.equal(doc.response.runs.exact.series.t.length, 2001);
+  assert.deepEqual(doc.request.models, ['exact', 'approximate', 'approximate_nonholonomic']);
+  // each plot can be saved as PNG (Plotly's modebar button, generated in the page)
+  await page.hover('#plot-path');
+  const [png] = await Promise.all([page.waitForEvent('download'),
+    page.click('#plot-path .modebar-btn[data-title="Download plot as a PNG"]')]);
+  const head = readFileSync(await png.path()).subarray(0, 8);
+  assert.deepEqual([...head], [0x89, 0x50, 0x4e, 0x47, 0x0d, 0x0a, 0x1a, 0x0a], 'a PNG file');
+  await context.close();
+});
+
+test('the animation plays and the scrubber moves the robots and the plot cursors', async () => {
+  const { page, context, problems } = await openPage();
+  await waitDone(page);
+  const before0 = await page.evaluate(() => document.getElementById('robot-view').toDataURL());
+  await page.click('#play');
+  await page.waitForTimeout(700);
+  await page.click('#play'); // pause
+  const idx = Number(await page.inputValue('#scrubber'));
+  assert.ok(idx > 0, `scrubber advanced to ${idx}`);
+  assert.notEqual(await page.evaluate(() => document.getElementById('robot-view').toDataURL()), before0);
+  await page.locator('#scrubber').focus();
+  await page.keyboard.press('End');
+  assert.equal(await page.inputValue('#scrubber'), '2000');
+  assert.match(await page.textContent('#time-label'), /t = 4\.000 s/);
+  const cursor = await page.evaluate(() => document.getElementById('plot-psi').layout.shapes[0].x0);
+  assert.equal(cursor, 4);
+  assert.deepEqual(problems, []);
+  await context.close();
+});
+
+test('a busy server (503) is retried politely and said so', async () => {
+  const { page, context } = await openPage();
+  await waitDone(page);
+  let refused = 0;
+  await page.route('**/api/v1/compare', async (route) => {
+    if (refused++ === 0)
+      return route.fulfill({ status: 503, headers: { 'Retry-After': '1', 'Content-Type': 'application/json' },
+        body: '{"error":{"code":"busy","message":"all workers are busy"}}' });
+    return route.continue();
+  });
+  await page.click('#run');
+  await page.waitForFunction(() => /busy.*retrying/.test(document.getElementById('status').textContent));
+  await waitDone(page);
+  assert.equal(refused, 2);
+  await context.close();
+});
