@@ -95,6 +95,7 @@ static int set_value(server_config *c, const opt *o, const char *v, FILE *err)
 static void usage(FILE *out, const server_config *d)
 {
     fprintf(out, "usage: mecanum-server [options]\n"
+                 "       mecanum-server --probe   (exit 0 if the server on MECANUM_PORT is healthy)\n"
                  "Serves the simulation API and the explorer page. Every option can also be\n"
                  "set by the environment variable shown; a flag wins.\n\n");
     for (size_t i = 0; i < NOPTS; i++) {

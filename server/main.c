@@ -10,10 +10,16 @@
 
 #include "config.h"
 #include "http_server.h"
+#include "probe.h"
 
 int main(int argc, char **argv)
 {
     server_config cfg;
+    if (argc >= 2 && strcmp(argv[1], "--probe") == 0) { /* health check of a running server */
+        if (config_load(&cfg, 1, argv, stdout, stderr) != 0)
+            return 1;
+        return probe_health(cfg.port);
+    }
     int rc = config_load(&cfg, argc, argv, stdout, stderr);
     if (rc == 1)
         return 0;

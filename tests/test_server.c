@@ -414,6 +414,24 @@ static void test_cors_and_help(void)
     CHECK(WIFEXITED(st) && WEXITSTATUS(st) == 2);
 }
 
+/* Polls /metrics until busy + queued jobs reach `jobs` (or 10 s pass). */
+static int wait_in_flight(int port, int jobs)
+{
+    for (int i = 0; i < 1000; i++) {
+        http_reply r;
+        if (http_request(port, "GET", "/metrics", NULL, NULL, &r) == 0) {
+            static const char qk[] = "\nmecanum_queue_depth ", bk[] = "\nmecanum_workers_busy ";
+            const char *q = strstr(r.body, qk), *b = strstr(r.body, bk);
+            int n = (q ? atoi(q + strlen(qk)) : 0) + (b ? atoi(b + strlen(bk)) : 0);
+            http_reply_free(&r);
+            if (n >= jobs)
+                return 0;
+        }
+        usleep(10000);
+    }
+    return -1;
+}
+
 static void test_graceful_shutdown(void)
 {
     test_server s;
@@ -423,8 +441,8 @@ static void test_graceful_shutdown(void)
     conc c[N];
     pthread_t th[N];
     start_posts(c, th, N, s.port, SLOW_COMPARE);
-    usleep(300000); /* in flight */
-    CHECK(server_terminate(&s) == 0); /* exit 0 after answering them */
+    CHECK(wait_in_flight(s.port, 2 * N) == 0); /* all accepted, none finished */
+    CHECK(server_terminate(&s) == 0);           /* exit 0 after answering them */
     for (int i = 0; i < N; i++) {
         pthread_join(th[i], NULL);
         CHECK(c[i].status == 200);
@@ -436,7 +454,7 @@ static void test_graceful_shutdown(void)
     conc one = {.port = s.port, .body = SLOW};
     pthread_t t1;
     pthread_create(&t1, NULL, concurrent_post, &one);
-    usleep(300000);
+    CHECK(wait_in_flight(s.port, 1) == 0);
     CHECK(server_terminate(&s) == 0);
     pthread_join(t1, NULL);
     CHECK(one.status == 409);
