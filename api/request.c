@@ -240,7 +240,7 @@ static int decode_robot(dec *d, const cJSON *obj, robot_params *p)
             continue;
         char f[64];
         join(f, sizeof f, "robot", robot_param_names[i]);
-        double v;
+        double v = 0.0;
         rc = number(d, it, f, &v);
         if (!rc && !(v > 0.0 && v <= 1e6)) {
             api_error_set(d->err, 422, "invalid_value", f, "%s must be positive and at most 1e6", f);
@@ -308,7 +308,7 @@ static int decode_torques(dec *d, const cJSON *obj, torque_profile *p)
     if (rc)
         return rc;
     const cJSON *type = member(obj, "type");
-    const char *name;
+    const char *name = NULL;
     if (!type)
         return missing(d, "torques.type");
     if ((rc = string(d, type, "torques.type", &name)))
@@ -403,7 +403,7 @@ static int decode_solver(dec *d, const cJSON *obj, sim_solver *s)
     if (!rc && (it = member(obj, "atol")))
         rc = in_range(d, it, "solver.atol", 1e-16, 1.0, &s->atol);
     if (!rc && (it = member(obj, "method"))) {
-        const char *m;
+        const char *m = NULL;
         if (!(rc = string(d, it, "solver.method", &m))) {
             if (strcmp(m, "adams") == 0)
                 s->method = SIM_ADAMS;
@@ -414,7 +414,7 @@ static int decode_solver(dec *d, const cJSON *obj, sim_solver *s)
         }
     }
     if (!rc && (it = member(obj, "max_steps"))) {
-        double v;
+        double v = 0.0;
         rc = integer(d, it, "solver.max_steps", 1, (double)d->lim->max_steps, "limit_exceeded", &v);
         if (!rc)
             s->max_steps = (long)v;
@@ -424,7 +424,7 @@ static int decode_solver(dec *d, const cJSON *obj, sim_solver *s)
 
 static int decode_model_name(dec *d, const cJSON *it, const char *field, dyn_model *m)
 {
-    const char *name;
+    const char *name = NULL;
     int rc = string(d, it, field, &name);
     if (rc)
         return rc;
@@ -520,7 +520,7 @@ int api_request_decode_tree(const cJSON *root, api_kind kind, const api_limits *
         }
     }
     if (!rc && (it = member(root, "samples"))) {
-        double v;
+        double v = 0.0;
         rc = integer(&d, it, "samples", 2, (double)lim->max_samples, "limit_exceeded", &v);
         if (!rc)
             out->sim.samples = (size_t)v;

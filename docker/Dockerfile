@@ -11,9 +11,13 @@ RUN apt-get update \
       nodejs npm ca-certificates \
  && rm -rf /var/lib/apt/lists/*
 WORKDIR /src
+# optional CAs of a TLS-intercepting proxy (see docker/extra-ca/README.md)
+COPY docker/extra-ca/ /usr/local/share/ca-certificates/extra/
+RUN update-ca-certificates >/dev/null
 # dependencies before sources, so code changes reuse these layers
 COPY static/package.json static/package-lock.json static/
-RUN cd static && npm ci --no-audit --no-fund --omit=dev --loglevel=error
+RUN cd static && NODE_EXTRA_CA_CERTS=/etc/ssl/certs/ca-certificates.crt \
+      npm ci --no-audit --no-fund --omit=dev --loglevel=error
 COPY CMakeLists.txt ./
 COPY model model
 COPY api api
@@ -28,7 +32,8 @@ FROM debian:bookworm-slim AS runtime
 RUN apt-get update \
  && DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends \
       libsundials-cvode6 libmicrohttpd12 libcjson1 \
- && rm -rf /var/lib/apt/lists/* /usr/share/doc/* /usr/share/man/* \
+ && apt-get clean \
+ && rm -rf /var/lib/apt/lists/* /var/cache/apt/* /var/cache/debconf/*-old /usr/share/doc/* /usr/share/man/* \
  && useradd --system --uid 10001 --no-create-home --shell /usr/sbin/nologin mecanum
 COPY --from=build /build/server/mecanum-server /build/cli/mecanum-sim /usr/local/bin/
 COPY --from=build /src/static/index.html /src/static/app.js /src/static/style.css /src/static/favicon.svg /usr/share/mecanum/static/

@@ -1,0 +1,103 @@
+#!/usr/bin/env bash
+# End-to-end test of the container deployment: builds the images with docker
+# or, where no Docker daemon answers, podman (prepared by
+# ../shared/container/setup-podman.sh); starts docker/compose.yaml; checks
+# /healthz, simulate and compare through nginx, spreading over replicas, a
+# replica killed under load, and a graceful stop; tears everything down.
+# Prints figures; exits non-zero on the first failed check.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+project=mecanum-e2e
+base=http://127.0.0.1:8080
+pass=0
+ok() { pass=$((pass + 1)); echo "ok - $*"; }
+die() { echo "FAIL: $*" >&2; exit 1; }
+
+if command -v docker >/dev/null && docker info >/dev/null 2>&1; then
+  engine=docker; compose=(docker compose); build_flags=()
+else
+  setup=../shared/container/setup-podman.sh
+  [ -f "$setup" ] || die "no Docker daemon and no $setup"
+  sh "$setup" >/dev/null
+  export BUILDAH_ISOLATION=chroot
+  engine=podman; compose=(podman-compose); build_flags=(--format docker) # keeps HEALTHCHECK
+fi
+echo "# engine: $engine"
+compose+=(-p "$project" -f docker/compose.yaml)
+
+down() { "${compose[@]}" down -t 5 >/dev/null 2>&1 || true; }
+trap 'down; rm -f docker/extra-ca/*.crt' EXIT
+down
+# a TLS-intercepting proxy's CAs, if this host uses one (docker/extra-ca/README.md)
+for crt in /usr/local/share/ca-certificates/*.crt; do
+  [ -f "$crt" ] && cp "$crt" docker/extra-ca/
+done
+
+t0=$(date +%s)
+"$engine" build "${build_flags[@]}" -q -t mecanum-sim:latest -f docker/Dockerfile . >/dev/null
+"$engine" build "${build_flags[@]}" -q -t mecanum-sim-lb:latest -f docker/nginx.Dockerfile . >/dev/null
+echo "# images built in $(( $(date +%s) - t0 )) s; runtime image: $("$engine" image inspect mecanum-sim:latest --format '{{.Size}}' | awk '{printf "%.0f MB", $1/1e6}')"
+ok "images build"
+
+"${compose[@]}" up -d >/dev/null 2>&1 || die "compose up"
+for i in $(seq 1 60); do
+  curl -sf -m 2 "$base/healthz" >/dev/null 2>&1 && break
+  sleep 1
+  [ "$i" = 60 ] && die "no /healthz through nginx after 60 s"
+done
+ok "/healthz through nginx"
+
+json='Content-Type: application/json'
+sim='{"model":"exact","torques":{"type":"constant","values":[0.05,0.25,-0.05,0.2]},"t_end":4,"samples":401}'
+cmp='{"models":["exact","approximate","approximate_nonholonomic"],"torques":{"type":"constant","values":[0.05,0.25,-0.05,0.2]},"t_end":4,"samples":401}'
+out=$(curl -sf -m 10 -H "$json" -d "$sim" "$base/api/v1/simulate") || die "simulate"
+case "$out" in '{"model":"exact"'*'"series":{"t":[0,0.01,'*) ok "simulate through nginx" ;; *) die "simulate body: ${out:0:100}" ;; esac
+out=$(curl -sf -m 10 -H "$json" -d "$cmp" "$base/api/v1/compare") || die "compare"
+case "$out" in *'"divergence":{"approximate":{"position":['*) ok "compare through nginx" ;; *) die "compare body" ;; esac
+curl -sf -m 5 "$base/" | grep -q 'Mecanum robot explorer' && ok "the page through nginx" || die "page"
+
+declare -A seen=()
+for i in $(seq 1 30); do
+  who=$(curl -s -m 5 -D - -o /dev/null "$base/api/v1/models" | tr -d '\r' | sed -n 's/^X-Served-By: //Ip')
+  [ -n "$who" ] && seen[$who]=1
+done
+[ "${#seen[@]}" -ge 2 ] || die "requests reached only ${!seen[*]}"
+ok "30 requests spread over ${#seen[@]} replicas (${!seen[*]})"
+
+# kill a replica while 4 clients keep sending; count failures
+victim=$("$engine" ps -q --filter "label=com.docker.compose.project=$project" --filter label=com.docker.compose.service=app2)
+[ -n "$victim" ] || die "no app2 container"
+tmp=$(mktemp -d)
+for c in 1 2 3 4; do
+  ( for i in $(seq 1 40); do
+      curl -s -m 15 -o /dev/null -w '%{http_code}\n' -H "$json" -d "$sim" "$base/api/v1/simulate"
+    done > "$tmp/client$c" ) &
+done
+sleep 1
+"$engine" kill "$victim" >/dev/null
+wait
+total=$(cat "$tmp"/client* | wc -l); good=$(grep -c '^200$' "$tmp"/client* | awk -F: '{s+=$2} END {print s}')
+failed=$((total - good))
+echo "# replica app2 killed under load: $good of $total requests succeeded, $failed failed"
+[ "$failed" -le 4 ] || die "$failed failures, more than the 4 that could have been in flight"
+ok "a killed replica is routed around ($failed failed, at most 4 in flight)"
+sleep 3
+state=$("$engine" inspect -f '{{.State.Status}}' "$victim" 2>/dev/null || echo gone)
+echo "# app2 after the kill: $state (restart policy unless-stopped)"
+
+# graceful stop: an in-flight slow simulation is answered, replicas exit 0
+slow='{"t_end":20,"samples":3,"torques":{"type":"sine","amplitude":[0.1,0.1,0.1,0.1],"frequency":[1000,1000,1000,1000]}}'
+curl -s -m 30 -o /dev/null -w '%{http_code}\n' -H "$json" -d "$slow" "$base/api/v1/simulate" > "$tmp/slow" &
+sleep 0.5
+ids=$("$engine" ps -q --filter "label=com.docker.compose.project=$project" --filter label=com.docker.compose.service=app1
+      "$engine" ps -q --filter "label=com.docker.compose.project=$project" --filter label=com.docker.compose.service=app3)
+"$engine" stop -t 15 $ids >/dev/null
+wait
+[ "$(cat "$tmp/slow")" = 200 ] || die "in-flight request during stop got $(cat "$tmp/slow")"
+for id in $ids; do
+  code=$("$engine" inspect -f '{{.State.ExitCode}}' "$id")
+  [ "$code" = 0 ] || die "replica exited $code after SIGTERM"
+done
+ok "stop is graceful: the in-flight request was answered and the replicas exited 0"
+rm -rf "$tmp"
+echo "docker_test: $pass passed, 0 failed"
