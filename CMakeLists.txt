@@ -46,6 +46,7 @@ add_subdirectory(model)
 add_subdirectory(api)
 add_subdirectory(cli)
 add_subdirectory(server)
+add_subdirectory(bench)
 
 include(CTest)
 if(BUILD_TESTING)

@@ -1,6 +1,8 @@
 /* outbuf.c - see outbuf.h. */
 #include "outbuf.h"
 
+#include "dtoa.h"
+
 #include <errno.h>
 #include <math.h>
 #include <stdarg.h>
@@ -115,18 +117,6 @@ void outbuf_json_string(outbuf *b, const char *s)
     outbuf_putc(b, '"');
 }
 
-int format_double_roundtrip(char *dst, double v)
-{
-    if (v == 0.0) /* keeps the sign of -0 */
-        return snprintf(dst, 32, signbit(v) ? "-0" : "0");
-    for (int prec = 15; prec < 17; prec++) {
-        int n = snprintf(dst, 32, "%.*g", prec, v);
-        if (strtod(dst, NULL) == v)
-            return n;
-    }
-    return snprintf(dst, 32, "%.17g", v);
-}
-
 void outbuf_double(outbuf *b, double v, int csv)
 {
     if (!isfinite(v)) {
@@ -134,9 +124,26 @@ void outbuf_double(outbuf *b, double v, int csv)
             outbuf_append(b, "null", 4);
         return;
     }
-    char tmp[32];
-    int n = format_double_roundtrip(tmp, v);
-    outbuf_append(b, tmp, (size_t)n);
+    if (outbuf_reserve(b, DTOA_BUFSIZE) != 0)
+        return;
+    b->len += (size_t)dtoa_shortest(b->data + b->len, v);
+}
+
+void outbuf_doubles(outbuf *b, const double *v, size_t n, char sep, int csv)
+{
+    /* one reservation for the worst case, then straight into the buffer */
+    if (n == 0 || outbuf_reserve(b, n * (DTOA_BUFSIZE + 1)) != 0)
+        return;
+    char *p = b->data + b->len;
+    for (size_t i = 0; i < n; i++) {
+        if (i)
+            *p++ = sep;
+        if (isfinite(v[i]))
+            p += dtoa_shortest(p, v[i]);
+        else if (!csv)
+            memcpy(p, "null", 4), p += 4;
+    }
+    b->len = (size_t)(p - b->data);
 }
 
 int outbuf_failed(const outbuf *b)

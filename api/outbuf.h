@@ -38,16 +38,15 @@ void outbuf_printf(outbuf *b, const char *fmt, ...) __attribute__((format(printf
 void outbuf_json_string(outbuf *b, const char *s);
 /*
  * A double in the shortest decimal form that reads back to the same value
- * (at most 17 significant digits); non-finite values as `null` (JSON has no
- * NaN/Infinity) or as an empty field when csv is nonzero.
+ * (dtoa.h); non-finite values as `null` (JSON has no NaN/Infinity) or as an
+ * empty field when csv is nonzero.
  */
 void outbuf_double(outbuf *b, double v, int csv);
+/* n doubles as above, separated by sep, written with one reservation. */
+void outbuf_doubles(outbuf *b, const double *v, size_t n, char sep, int csv);
 int outbuf_failed(const outbuf *b);
 /* NUL-terminates, returns the data (caller frees), and resets *b. NULL if failed. */
 char *outbuf_steal(outbuf *b, size_t *len);
-
-/* Writes the shortest round-trip form of v into dst (>= 32 bytes); returns length. */
-int format_double_roundtrip(char *dst, double v);
 
 #ifdef __cplusplus
 }

@@ -5,8 +5,10 @@
 
 #include "../model/divergence.h"
 
-/* Longest number we write ("-1.2345678901234567e-308") plus a comma. */
-#define NUMBER_BOUND 25
+#include "dtoa.h"
+
+/* Longest number we write plus a separator. */
+#define NUMBER_BOUND (DTOA_BUFSIZE + 1)
 
 size_t api_result_json_bound(dyn_model m, size_t samples)
 {
@@ -16,13 +18,8 @@ size_t api_result_json_bound(dyn_model m, size_t samples)
 
 static void write_array(outbuf *b, const double *v, size_t n)
 {
-    outbuf_reserve(b, n * NUMBER_BOUND + 2);
     outbuf_putc(b, '[');
-    for (size_t j = 0; j < n; j++) {
-        if (j)
-            outbuf_putc(b, ',');
-        outbuf_double(b, v[j], 0);
-    }
+    outbuf_doubles(b, v, n, ',', 0);
     outbuf_putc(b, ']');
 }
 
