@@ -409,8 +409,10 @@ static int decode_solver(dec *d, const cJSON *obj, sim_solver *s)
                 s->method = SIM_ADAMS;
             else if (strcmp(m, "bdf") == 0)
                 s->method = SIM_BDF;
+            else if (strcmp(m, "erk") == 0)
+                s->method = SIM_ERK;
             else
-                rc = fail(d, "invalid_value", "solver.method", "%s must be adams or bdf%s", "");
+                rc = fail(d, "invalid_value", "solver.method", "%s must be adams, bdf or erk%s", "");
         }
     }
     if (!rc && (it = member(obj, "max_steps"))) {

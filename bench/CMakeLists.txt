@@ -1,3 +1,5 @@
 # Benchmarks print figures; they assert nothing. See bench/README.md.
-add_executable(bench_format bench_format.c)
-target_link_libraries(bench_format PRIVATE mecanum_api)
+foreach(b bench_format bench_solve bench_encode)
+  add_executable(${b} ${b}.c)
+  target_link_libraries(${b} PRIVATE mecanum_api)
+endforeach()

@@ -19,13 +19,10 @@
 #include <string.h>
 #include <time.h>
 
-#include <cvode/cvode.h>
 #include <nvector/nvector_serial.h>
 #include <sundials/sundials_context.h>
-#include <sunlinsol/sunlinsol_dense.h>
-#include <sunmatrix/sunmatrix_dense.h>
-#include <sunnonlinsol/sunnonlinsol_fixedpoint.h>
 
+#include "integrator.h"
 #include "lagrange1.h"
 
 const char *const sim_initial_names[SIM_INITIAL_COUNT] = {
@@ -47,7 +44,7 @@ double *sim_initial_ref(sim_initial *s, int i)
 
 const char *sim_method_name(sim_method m)
 {
-    return m == SIM_BDF ? "bdf" : "adams";
+    return m == SIM_BDF ? "bdf" : m == SIM_ERK ? "erk" : "adams";
 }
 
 static const struct {
@@ -138,7 +135,6 @@ typedef struct solve_ctx {
     robot_coeffs coeffs;
     const torque_profile *torques;
     size_t segment;
-    char cvode_message[200];
 } solve_ctx;
 
 static int rhs_callback(realtype t, N_Vector y, N_Vector ydot, void *user_data)
@@ -148,14 +144,6 @@ static int rhs_callback(realtype t, N_Vector y, N_Vector ydot, void *user_data)
     torque_eval_on(s->torques, s->segment, t, M);
     dyn_rhs(s->model, &s->coeffs, M, N_VGetArrayPointer(y), N_VGetArrayPointer(ydot));
     return 0;
-}
-
-static void error_callback(int code, const char *module, const char *function, char *msg,
-                           void *user_data)
-{
-    (void)code, (void)module, (void)function;
-    solve_ctx *s = user_data;
-    snprintf(s->cvode_message, sizeof s->cvode_message, "%s", msg);
 }
 
 static int validate(const sim_request *req, sim_error *err)
@@ -219,17 +207,14 @@ static double max_step_of(const torque_profile *p)
     return fmax > 0.0 ? 0.05 / fmax : 0.0;
 }
 
-static void accumulate_stats(void *mem, sim_stats *st)
+static void accumulate_stats(integrator *it, sim_stats *st)
 {
-    long v = 0;
-    if (CVodeGetNumSteps(mem, &v) == CV_SUCCESS)
-        st->steps += v;
-    if (CVodeGetNumRhsEvals(mem, &v) == CV_SUCCESS)
-        st->rhs_evals += v;
-    if (CVodeGetNumErrTestFails(mem, &v) == CV_SUCCESS)
-        st->error_test_fails += v;
-    if (CVodeGetNumNonlinSolvConvFails(mem, &v) == CV_SUCCESS)
-        st->nonlinear_fails += v;
+    long steps, rhs, etf, nlf;
+    integrator_counters(it, &steps, &rhs, &etf, &nlf);
+    st->steps += steps;
+    st->rhs_evals += rhs;
+    st->error_test_fails += etf;
+    st->nonlinear_fails += nlf;
 }
 
 /* Fills the output series from the sampled states ys (samples x n). */
@@ -303,10 +288,7 @@ int sim_run(const sim_request *req, dyn_model model, sim_result *out, sim_error 
 
     SUNContext sunctx = NULL;
     N_Vector y = NULL;
-    SUNMatrix A = NULL;
-    SUNLinearSolver LS = NULL;
-    SUNNonlinearSolver NLS = NULL;
-    void *mem = NULL;
+    integrator *it = NULL;
     double *ys = NULL;
     sim_stats st = {0};
 
@@ -324,9 +306,8 @@ int sim_run(const sim_request *req, dyn_model model, sim_result *out, sim_error 
 
 #define CHECK_SUN(call)                                                                        \
     do {                                                                                       \
-        int flag_ = (call);                                                                    \
-        if (flag_ < 0) {                                                                       \
-            set_error(err, "solver setup failed: %s returned %d", #call, flag_);               \
+        if ((call) < 0) {                                                                      \
+            set_error(err, "solver call failed: %s", #call);                                   \
             rc = -EDOM;                                                                        \
             goto cleanup;                                                                      \
         }                                                                                      \
@@ -338,9 +319,8 @@ int sim_run(const sim_request *req, dyn_model model, sim_result *out, sim_error 
         goto cleanup;
     }
     y = N_VNew_Serial(n, sunctx);
-    mem = CVodeCreate(req->solver.method == SIM_BDF ? CV_BDF : CV_ADAMS, sunctx);
-    if (!y || !mem) {
-        set_error(err, "cannot allocate the integrator");
+    if (!y) {
+        set_error(err, "cannot allocate the state vector");
         rc = -ENOMEM;
         goto cleanup;
     }
@@ -350,53 +330,37 @@ int sim_run(const sim_request *req, dyn_model model, sim_result *out, sim_error 
 
     double t = 0.0;
     s.segment = torque_segment_of(&req->torques, t);
-    CHECK_SUN(CVodeInit(mem, rhs_callback, t, y));
-    CHECK_SUN(CVodeSetUserData(mem, &s));
-    CHECK_SUN(CVodeSetErrHandlerFn(mem, error_callback, &s));
-    CHECK_SUN(CVodeSStolerances(mem, req->solver.rtol, req->solver.atol));
-    const double hmax = max_step_of(&req->torques);
-    if (hmax > 0.0)
-        CHECK_SUN(CVodeSetMaxStep(mem, hmax));
-    if (req->solver.method == SIM_BDF) {
-        A = SUNDenseMatrix(n, n, sunctx);
-        LS = A ? SUNLinSol_Dense(y, A, sunctx) : NULL;
-        if (!LS) {
-            set_error(err, "cannot allocate the linear solver");
-            rc = -ENOMEM;
+    {
+        char msg[200] = "";
+        rc = integrator_create(req->solver.method, sunctx, y, t, rhs_callback, &s, req->solver.rtol,
+                               req->solver.atol, max_step_of(&req->torques), &it, msg, sizeof msg);
+        if (rc != 0) {
+            set_error(err, "%s", msg);
             goto cleanup;
         }
-        CHECK_SUN(CVodeSetLinearSolver(mem, LS, A));
-    } else {
-        NLS = SUNNonlinSol_FixedPoint(y, 0, sunctx);
-        if (!NLS) {
-            set_error(err, "cannot allocate the nonlinear solver");
-            rc = -ENOMEM;
-            goto cleanup;
-        }
-        CHECK_SUN(CVodeSetNonlinearSolver(mem, NLS));
     }
 
     /* Breakpoints closer than this to the current time are stepped over:
-     * the state cannot change measurably there, and CVODE refuses a tout
-     * that close to t0. */
+     * the state cannot change measurably there, and the steppers refuse a
+     * tout that close to t0. */
     const double tiny = 64.0 * DBL_EPSILON * req->t_end;
-    /* CVodeReInit keeps the old stop time (and 6.4 has no way to clear it),
-     * so a stop time is always set: the segment's end or t_end. */
+    /* A re-initialisation keeps the old stop time (and SUNDIALS 6.4 cannot
+     * clear it), so a stop time is always set: the segment's end or t_end. */
     double seg_end = torque_segment_end(&req->torques, s.segment);
     double stop = seg_end < req->t_end ? seg_end : req->t_end;
-    CHECK_SUN(CVodeSetStopTime(mem, stop));
+    CHECK_SUN(integrator_set_stop_time(it, stop));
 
     for (size_t j = 1; j < N; j++) {
         const double tout = j == N - 1 ? req->t_end : req->t_end * (double)j / (double)(N - 1);
         while (t < tout) {
             if (seg_end - t <= tiny) { /* at a breakpoint: restart past it */
-                accumulate_stats(mem, &st);
+                accumulate_stats(it, &st);
                 t = seg_end;
                 s.segment++;
                 seg_end = torque_segment_end(&req->torques, s.segment);
-                CHECK_SUN(CVodeReInit(mem, t, y));
+                CHECK_SUN(integrator_reinit(it, t, y));
                 stop = seg_end < req->t_end ? seg_end : req->t_end;
-                CHECK_SUN(CVodeSetStopTime(mem, stop));
+                CHECK_SUN(integrator_set_stop_time(it, stop));
                 st.restarts++;
                 continue;
             }
@@ -405,27 +369,22 @@ int sim_run(const sim_request *req, dyn_model model, sim_result *out, sim_error 
                 t = target; /* sample time within round-off of t */
                 break;
             }
-            long done = 0;
-            (void)CVodeGetNumSteps(mem, &done);
+            long done, unused;
+            integrator_counters(it, &done, &unused, &unused, &unused);
             long left = req->solver.max_steps - (st.steps + done);
             if (left <= 0) {
                 set_error(err, "step cap of %ld steps reached at t = %.6g s", req->solver.max_steps, t);
                 rc = -E2BIG;
                 goto cleanup;
             }
-            CHECK_SUN(CVodeSetMaxNumSteps(mem, left < SIM_CHUNK_STEPS ? left : SIM_CHUNK_STEPS));
-            double tret = t;
-            int flag = CVode(mem, target, y, &tret, CV_NORMAL);
-            t = tret;
-            if (flag == CV_TOO_MUCH_WORK) {
-                /* a chunk ended: fall through to the limit checks */
-            } else if (flag < 0) {
-                set_error(err, "solver failed at t = %.6g s: %s", t,
-                          s.cvode_message[0] ? s.cvode_message : CVodeGetReturnFlagName(flag));
+            CHECK_SUN(integrator_set_max_steps(it, left < SIM_CHUNK_STEPS ? left : SIM_CHUNK_STEPS));
+            integrator_status status = integrator_advance(it, target, y, &t);
+            if (status == INTEG_FAILED) {
+                set_error(err, "solver failed at t = %.6g s: %s", t, integrator_message(it));
                 rc = -EDOM;
                 goto cleanup;
             }
-            if (flag == CV_TSTOP_RETURN)
+            if (status == INTEG_STOPPED)
                 t = stop; /* exactly, so the restart test above fires */
             if (!all_finite(yv, n)) {
                 set_error(err, "the solution became non-finite at t = %.6g s", t);
@@ -446,7 +405,7 @@ int sim_run(const sim_request *req, dyn_model model, sim_result *out, sim_error 
         }
         memcpy(ys + j * (size_t)n, yv, (size_t)n * sizeof *ys);
     }
-    accumulate_stats(mem, &st);
+    accumulate_stats(it, &st);
     derive_series(req, &s, ys, n, out);
     st.wall_seconds = now_seconds() - t_start;
     out->stats = st;
@@ -454,10 +413,7 @@ int sim_run(const sim_request *req, dyn_model model, sim_result *out, sim_error 
 #undef CHECK_SUN
 
 cleanup:
-    CVodeFree(&mem);
-    SUNNonlinSolFree(NLS);
-    SUNLinSolFree(LS);
-    SUNMatDestroy(A);
+    integrator_free(it);
     N_VDestroy(y);
     SUNContext_Free(&sunctx);
     free(ys);

@@ -48,7 +48,7 @@ typedef struct sim_initial {
 extern const char *const sim_initial_names[SIM_INITIAL_COUNT];
 double *sim_initial_ref(sim_initial *s, int i);
 
-typedef enum sim_method { SIM_ADAMS = 0, SIM_BDF } sim_method;
+typedef enum sim_method { SIM_ADAMS = 0, SIM_BDF, SIM_ERK } sim_method;
 const char *sim_method_name(sim_method m);
 
 typedef struct sim_solver {

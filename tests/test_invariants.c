@@ -68,9 +68,11 @@ static void check_energy(const sim_request *req, dyn_model m)
     const double *T = SERIES(r, SIM_KINETIC_ENERGY), *W = SERIES(r, SIM_WORK);
     const double scale = fmax(max_abs(T, r.samples), max_abs(W, r.samples));
     CHECK(scale > 0);
+    /* ERK's error per unit rtol is larger (bench/README.md): its own bound */
+    const double bound = req->solver.method == SIM_ERK ? 1000 : 300;
     double worst = 0;
     for (size_t j = 0; j < r.samples; j++) {
-        CHECK_NEAR(T[j] - T[0], W[j], 300 * req->solver.rtol * scale);
+        CHECK_NEAR(T[j] - T[0], W[j], bound * req->solver.rtol * scale);
         worst = fmax(worst, fabs(T[j] - T[0] - W[j]) / (req->solver.rtol * scale));
     }
     if (getenv("SHOW_MARGINS"))
@@ -103,9 +105,10 @@ static void test_energy(void)
             fill_piecewise(&req, kind == 1 ? TORQUE_PIECEWISE_CONSTANT : TORQUE_PIECEWISE_LINEAR);
         }
         for (int m = 0; m < DYN_MODEL_COUNT; m++) {
-            check_energy(&req, (dyn_model)m);
-            req.solver.method = SIM_BDF;
-            check_energy(&req, (dyn_model)m);
+            for (int method = SIM_ADAMS; method <= SIM_ERK; method++) {
+                req.solver.method = (sim_method)method;
+                check_energy(&req, (dyn_model)m);
+            }
             req.solver.method = SIM_ADAMS;
         }
         sim_request_free(&req);
