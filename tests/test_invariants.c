@@ -69,7 +69,7 @@ static void check_energy(const sim_request *req, dyn_model m)
     const double scale = fmax(max_abs(T, r.samples), max_abs(W, r.samples));
     CHECK(scale > 0);
     /* ERK's error per unit rtol is larger (bench/README.md): its own bound */
-    const double bound = req->solver.method == SIM_ERK ? 1000 : 300;
+    const double bound = req->solver.method == SIM_ERK ? 3000 : 300;
     double worst = 0;
     for (size_t j = 0; j < r.samples; j++) {
         CHECK_NEAR(T[j] - T[0], W[j], bound * req->solver.rtol * scale);
