@@ -1,7 +1,7 @@
 /*
  * bench_solve - work against precision for each model on the paper's
  * Figure 4 case (torques (102), robot (101), t_end 10 s, 501 samples):
- * CVODE Adams and BDF, and ARKODE's explicit Verner 8(7), at rtol 1e-6, 1e-8, 1e-10 (atol = rtol/100), error
+ * CVODE Adams and BDF, and ARKODE's explicit Verner 6(5), at rtol 1e-6, 1e-8, 1e-10 (atol = rtol/100), error
  * against a reference run at rtol 1e-13, CPU time per solve, steps and RHS
  * evaluations.  Prints a table; asserts nothing.
  *

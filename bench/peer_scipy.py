@@ -2,7 +2,7 @@
 """SciPy peer benchmark: the paper's Figure 4 case (exact model, torques
 (102), robot (101), t_end 10 s, 501 samples) solved with solve_ivp (RK45,
 DOP853, LSODA) at rtol 1e-6, 1e-8, 1e-10, against our end-to-end HTTP
-simulate at rtol 1e-6 .. 1e-12, measured from this process over one
+simulate at rtol 1e-6 .. 1e-12 (in steps of about 3), measured from this process over one
 keep-alive connection (request sent -> whole body received).
 
 Accuracy: largest centre-of-mass distance from a reference run of ours at
@@ -69,7 +69,7 @@ _, xr, yr = ours(1e-13, repeats=1)
 t_eval = np.linspace(0, T_END, SAMPLES)
 mine = {}
 print(f"# ours: end-to-end HTTP simulate, best of 20, error vs our rtol 1e-13 run")
-for rtol in (1e-6, 1e-8, 1e-10, 1e-12):
+for rtol in (1e-6, 3e-7, 1e-7, 3e-8, 1e-8, 3e-9, 1e-9, 3e-10, 1e-10, 3e-11, 1e-11, 3e-12, 1e-12):
     t, x, y = ours(rtol)
     err = float(np.max(np.hypot(x - xr, y - yr)))
     mine[rtol] = (t, err)

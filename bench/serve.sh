@@ -23,9 +23,10 @@ for workers in 1 2; do
   pid=$!
   for i in $(seq 100); do [ -s "$tmp/port" ] && break; sleep 0.05; done
   port=$(cat "$tmp/port")
-  for c in "simulate 501:s501" "simulate 5001:s5001" "compare 3 models 501:c501" "healthz (floor):-"; do
-    name=${c%%:*} file=${c##*:}
-    conns=$((workers * 2))
+  for c in "simulate 501:s501:2" "simulate 501, half load:s501:0.5" "simulate 5001:s5001:2" \
+           "compare 3 models 501:c501:2" "healthz (floor):-:2"; do
+    name=${c%%:*} rest=${c#*:} file=${rest%%:*} per=${rest##*:}
+    conns=$(awk -v w="$workers" -v p="$per" 'BEGIN { c = int(w * p); print c < 1 ? 1 : c }')
     if [ "$file" = - ]; then
       out=$(wrk -t1 -c"$conns" -d"${secs}s" -s "$here/get.lua" "http://127.0.0.1:$port/healthz")
     else
@@ -33,7 +34,6 @@ for workers in 1 2; do
         "http://127.0.0.1:$port/api/v1/$([ "${file:0:1}" = c ] && echo compare || echo simulate)")
     fi
     line=$(printf '%s\n' "$out" | grep '^RESULT')
-    eval "$(printf '%s\n' "${line#RESULT }" | tr ' ' '\n' | sed 's/^/local_/')" 2>/dev/null || true
     rps=$(sed -n 's/.*rps=\([^ ]*\).*/\1/p' <<<"$line"); p50=$(sed -n 's/.*p50=\([^ ]*\).*/\1/p' <<<"$line")
     p90=$(sed -n 's/.*p90=\([^ ]*\).*/\1/p' <<<"$line"); p99=$(sed -n 's/.*p99=\([^ ]*\).*/\1/p' <<<"$line")
     p999=$(sed -n 's/.*p999=\([^ ]*\).*/\1/p' <<<"$line"); err=$(sed -n 's/.*non2xx=\([^ ]*\) errors=\([^ ]*\).*/\1+\2/p' <<<"$line")

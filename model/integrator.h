@@ -3,7 +3,7 @@
  * can use, so simulate.c has a single marching loop:
  *   SIM_ADAMS  CVODE, Adams-Moulton (orders 1-12), fixed-point iteration
  *   SIM_BDF    CVODE, BDF (orders 1-5), Newton with a dense linear solver
- *   SIM_ERK    ARKODE ERKStep, Verner's 8(7) explicit Runge-Kutta pair
+ *   SIM_ERK    ARKODE ERKStep, Verner's 6(5) explicit Runge-Kutta pair (8 stages)
  * Every SUNDIALS call is checked; the stepper's own error text is kept for
  * the caller (integrator_message).
  *
