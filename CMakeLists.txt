@@ -11,6 +11,7 @@ endif()
 # address: ASan+UBSan; thread: TSan.  Empty: none.
 set(MECANUM_SANITIZE "" CACHE STRING "Sanitizers: '', 'address' or 'thread'")
 option(MECANUM_WERROR "Treat warnings as errors" ON)
+option(MECANUM_FUZZ "Build the libFuzzer targets (clang; use with MECANUM_SANITIZE=address)" OFF)
 
 add_compile_definitions(_DEFAULT_SOURCE)
 add_compile_options(-Wall -Wextra -Wshadow -Wstrict-prototypes -Wmissing-prototypes
@@ -27,6 +28,11 @@ elseif(MECANUM_SANITIZE STREQUAL "thread")
   add_link_options(-fsanitize=thread)
 elseif(NOT MECANUM_SANITIZE STREQUAL "")
   message(FATAL_ERROR "MECANUM_SANITIZE must be '', 'address' or 'thread'")
+endif()
+
+if(MECANUM_FUZZ)
+  # coverage feedback for all our code, not just the fuzz entry points
+  add_compile_options(-fsanitize=fuzzer-no-link)
 endif()
 
 find_package(SUNDIALS 6 REQUIRED CONFIG)
@@ -51,4 +57,7 @@ add_subdirectory(bench)
 include(CTest)
 if(BUILD_TESTING)
   add_subdirectory(tests)
+endif()
+if(MECANUM_FUZZ)
+  add_subdirectory(tests/fuzz)
 endif()

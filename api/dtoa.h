@@ -24,6 +24,8 @@ extern "C" {
 #endif
 
 #define DTOA_BUFSIZE 32
+/* Longest text dtoa_shortest writes: "-2.2250738585072014e-308". */
+#define DTOA_MAXLEN 24
 
 /* Writes the text of finite v into dst (>= DTOA_BUFSIZE bytes, not
  * NUL-terminated); returns its length. */

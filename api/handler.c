@@ -26,8 +26,12 @@ int api_run_all(const api_request *req, sim_result *results, api_error *err)
 int api_encode(const api_request *req, const sim_result *results, api_format format,
                api_response *out)
 {
+    /* one allocation of the worst case: memory per request is known up front */
     outbuf b;
-    outbuf_init(&b, 0);
+    const size_t bound = api_response_bound(req);
+    outbuf_init(&b, bound);
+    if (outbuf_reserve(&b, bound - 1) != 0)
+        return -ENOMEM;
     int rc;
     if (format == API_CSV)
         rc = req->kind == API_SIMULATE ? api_write_simulate_csv(&b, &results[0])

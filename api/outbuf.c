@@ -132,7 +132,8 @@ void outbuf_double(outbuf *b, double v, int csv)
 void outbuf_doubles(outbuf *b, const double *v, size_t n, char sep, int csv)
 {
     /* one reservation for the worst case, then straight into the buffer */
-    if (n == 0 || outbuf_reserve(b, n * (DTOA_BUFSIZE + 1)) != 0)
+    /* + DTOA_BUFSIZE: scratch room for the last number */
+    if (n == 0 || outbuf_reserve(b, n * (DTOA_MAXLEN + 1) + DTOA_BUFSIZE) != 0)
         return;
     char *p = b->data + b->len;
     for (size_t i = 0; i < n; i++) {

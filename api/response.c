@@ -8,12 +8,26 @@
 #include "dtoa.h"
 
 /* Longest number we write plus a separator. */
-#define NUMBER_BOUND (DTOA_BUFSIZE + 1)
+#define NUMBER_BOUND (DTOA_MAXLEN + 1)
 
 size_t api_result_json_bound(dyn_model m, size_t samples)
 {
     size_t series = m == DYN_EXACT ? SIM_SERIES_COUNT : SIM_SERIES_COMMON;
-    return series * (samples * NUMBER_BOUND + 32) + 4096;
+    /* numbers + separators, per-series name/brackets/scratch, the rest */
+    return series * (samples * NUMBER_BOUND + DTOA_BUFSIZE + 64) + 4096;
+}
+
+size_t api_response_bound(const api_request *req)
+{
+    const size_t n = req->sim.samples;
+    size_t total = 4096;
+    for (int i = 0; i < req->model_count; i++) {
+        /* JSON run, or CSV rows: the same numbers plus a model name per row */
+        total += api_result_json_bound(req->models[i], n) + n * 32;
+        if (i > 0) /* divergence: two arrays */
+            total += 2 * (n * NUMBER_BOUND + DTOA_BUFSIZE + 64) + 512;
+    }
+    return total;
 }
 
 static void write_array(outbuf *b, const double *v, size_t n)

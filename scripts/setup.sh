@@ -3,13 +3,16 @@
 # skipping whatever is already there: Debian packages with apt-get, the
 # page's and the browser tests' npm packages with `npm ci` from their
 # lockfiles.  Never downloads a browser: the tests use Debian's chromium.
-# Usage: scripts/setup.sh [build|test]
+# Usage: scripts/setup.sh [build|test|hardening]
 set -euo pipefail
 cd "$(dirname "$0")/.."
 what=${1:-build}
 pkgs=(gcc make cmake pkg-config libsundials-dev libcjson-dev libmicrohttpd-dev)
-if [ "$what" = test ]; then
+if [ "$what" = test ] || [ "$what" = hardening ]; then
   pkgs+=(libcurl4-openssl-dev curl chromium)
+fi
+if [ "$what" = hardening ]; then
+  pkgs+=(clang libclang-rt-14-dev)
 fi
 missing=()
 for p in "${pkgs[@]}"; do
@@ -33,6 +36,6 @@ npm_ci() {
   fi
 }
 npm_ci static
-if [ "$what" = test ]; then
+if [ "$what" != build ]; then
   npm_ci tests/browser
 fi

@@ -4,6 +4,7 @@
  * SIGTERM/SIGINT stop it gracefully; exit status 0 after a clean stop.
  */
 #include <errno.h>
+#include <malloc.h>
 #include <signal.h>
 #include <stdio.h>
 #include <string.h>
@@ -25,6 +26,12 @@ int main(int argc, char **argv)
         return 0;
     if (rc != 0)
         return 2;
+    /* Trajectory buffers are large and short-lived: keep them mmapped, so a
+     * freed one goes back to the system. (glibc otherwise raises the mmap
+     * threshold after the first free and serves later ones from per-thread
+     * arenas that never shrink: RSS crept up ~20 MB per round of maximum
+     * requests in tests/test_hardening.c.) Setting it fixes the threshold. */
+    mallopt(M_MMAP_THRESHOLD, 256 * 1024);
     /* Block the stop signals in every thread; main waits for them. */
     sigset_t set;
     sigemptyset(&set);

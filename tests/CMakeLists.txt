@@ -26,3 +26,9 @@ set_tests_properties(test_server PROPERTIES TIMEOUT 300)
 add_test(NAME test_browser COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/browser/run.sh
          $<TARGET_FILE:mecanum-server> ${CMAKE_SOURCE_DIR}/static ${CMAKE_BINARY_DIR}/artifacts)
 set_tests_properties(test_browser PROPERTIES TIMEOUT 600)
+
+add_executable(test_hardening test_hardening.c http_client.c)
+target_link_libraries(test_hardening PRIVATE mecanum_api CURL::libcurl Threads::Threads m)
+add_test(NAME test_hardening COMMAND test_hardening $<TARGET_FILE:mecanum-server>
+         ${CMAKE_CURRENT_SOURCE_DIR}/validation_cases.tsv)
+set_tests_properties(test_hardening PROPERTIES TIMEOUT 300)
