@@ -64,7 +64,7 @@ int server_terminate(test_server *s)
 
 typedef struct sink {
     char *data;
-    size_t len;
+    size_t len, cap;
     char *headers;
     size_t hlen, hcap;
 } sink;
@@ -73,13 +73,19 @@ static size_t on_body(char *p, size_t size, size_t n, void *ud)
 {
     sink *s = ud;
     size_t k = size * n;
-    char *q = realloc(s->data, s->len + k + 1);
-    if (!q)
-        return 0;
-    memcpy(q + s->len, p, k);
+    if (s->len + k + 1 > s->cap) { /* geometric growth: replies reach 100+ MB */
+        size_t cap = s->cap ? s->cap : 16384;
+        while (cap < s->len + k + 1)
+            cap *= 2;
+        char *q = realloc(s->data, cap);
+        if (!q)
+            return 0;
+        s->data = q;
+        s->cap = cap;
+    }
+    memcpy(s->data + s->len, p, k);
     s->len += k;
-    q[s->len] = '\0';
-    s->data = q;
+    s->data[s->len] = '\0';
     return k;
 }
 
@@ -125,6 +131,7 @@ int http_request(int port, const char *method, const char *path, const char *bod
     curl_easy_setopt(c, CURLOPT_TIMEOUT, 60L);
     curl_easy_setopt(c, CURLOPT_NOSIGNAL, 1L);
     CURLcode rc = curl_easy_perform(c);
+    r->curl_code = (int)rc;
     if (rc == CURLE_OK) {
         curl_easy_getinfo(c, CURLINFO_RESPONSE_CODE, &r->status);
         curl_easy_getinfo(c, CURLINFO_TOTAL_TIME, &r->seconds);

@@ -27,6 +27,7 @@ typedef struct http_reply {
     size_t len;
     char headers[4096];
     double seconds;
+    int curl_code; /* CURLcode of the transfer: 0 when a reply arrived */
 } http_reply;
 
 /* method "GET"/"POST"/...; body may be NULL; extra_headers NULL-terminated

@@ -435,6 +435,7 @@ static void test_slowloris(void)
 typedef struct big {
     int port;
     long status;
+    int curl_code;
 } big;
 
 static const char *BIG_BODY;
@@ -445,13 +446,16 @@ static void *big_post(void *arg)
     http_reply r;
     if (http_post_json(b->port, "/api/v1/compare", BIG_BODY, &r) == 0)
         b->status = r.status;
+    b->curl_code = r.curl_code;
     http_reply_free(&r);
     return NULL;
 }
 
 static void test_memory_bound(void)
 {
-    const size_t N = 100000; /* the default max_samples */
+    /* the default max_samples; under ASan (10x slower, RSS unmeasurable)
+     * a smaller size still exercises every path for leaks */
+    const size_t N = UNDER_ASAN ? 20000 : 100000;
     const unsigned workers = 2, queue = 6;
     static char body[512];
     snprintf(body, sizeof body,
@@ -495,6 +499,9 @@ static void test_memory_bound(void)
         for (int i = 0; i < PAR; i++) {
             pthread_join(th[i], NULL);
             ok += b[i].status == 200 || b[i].status == 503;
+            if (b[i].status != 200 && b[i].status != 503)
+                fprintf(stderr, "max-size compare answered %ld (curl error %d: %s)\n", b[i].status,
+                        b[i].curl_code, curl_easy_strerror((CURLcode)b[i].curl_code));
         }
         CHECK(ok == PAR);
         after_round[round] = rss_kb(s.pid, "VmRSS");

@@ -1,0 +1,68 @@
+/*
+ * sweep.h - divergence maps: one or two parameters of a compare request
+ * swept over a grid, one metric per cell (POST /api/v1/sweep).
+ *
+ *   {"base": <compare request>,
+ *    "parameters": [{"path": "/torques/values/0", "from": -0.1, "to": 0.1, "steps": 41},
+ *                   {"path": "/robot/m0", "values": [2, 3, 4]}],
+ *    "metric": "final_position"}
+ *
+ * Each path is a JSON Pointer (RFC 6901) into the base request; it must end
+ * at a number, or at a missing member of an object (e.g. /robot/m0 when the
+ * base gives no robot), created on the way.  Metrics, of each non-reference
+ * model against the reference (the base's first model; default exact vs
+ * approximate): final_position, max_position (m), max_heading (rad),
+ * final_wheel_speed (largest |w_i - w_i,ref| at t_end, rad/s).
+ *
+ * Every point's request is built and validated when the sweep is decoded,
+ * so a sweep either runs whole or is refused with the parameter at fault.
+ *
+ * Ownership: sweep_decode fills *out; sweep_free releases it (accepts NULL).
+ */
+#ifndef MECANUM_SWEEP_H
+#define MECANUM_SWEEP_H
+
+#include <stddef.h>
+
+#include "api_error.h"
+#include "outbuf.h"
+#include "request.h"
+
+typedef enum sweep_metric {
+    SWEEP_FINAL_POSITION = 0, SWEEP_MAX_POSITION, SWEEP_MAX_HEADING, SWEEP_FINAL_WHEEL_SPEED,
+    SWEEP_METRIC_COUNT
+} sweep_metric;
+
+#define SWEEP_MAX_PARAMETERS 2
+
+typedef struct sweep {
+    int nparams;
+    char paths[SWEEP_MAX_PARAMETERS][256];
+    size_t n[SWEEP_MAX_PARAMETERS]; /* values per axis; n[1] = 1 with one parameter */
+    double *axis[SWEEP_MAX_PARAMETERS];
+    sweep_metric metric;
+    size_t points;           /* n[0] * n[1] */
+    api_request *requests;   /* one per point, row-major (first parameter slowest) */
+    int model_count;         /* of the base: reference + others */
+    dyn_model models[DYN_MODEL_COUNT];
+    double *grid;            /* (model_count - 1) x points, NaN until computed */
+} sweep;
+
+/* Decodes and validates; at most max_points points.  Returns 0 or -EINVAL
+ * (err filled, 400/422) or -ENOMEM. */
+int sweep_decode(const char *body, size_t len, const api_limits *lim, size_t max_points, sweep *out,
+                 api_error *err);
+
+/* Runs every model of point k and stores its metrics in the grid; the
+ * caller may run different points on different threads at once.  Returns 0
+ * or a sim_run error (err filled). */
+int sweep_run_point(sweep *s, size_t k, api_error *err);
+
+/* {"reference", "metric", "parameters": [paths], "axes": [[...]...],
+ *  "grid": {model: [[row]...]}} */
+int sweep_write_json(outbuf *b, const sweep *s);
+
+const char *sweep_metric_name(sweep_metric m);
+void sweep_free(sweep *s);
+
+#endif
