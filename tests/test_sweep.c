@@ -1,0 +1,117 @@
+/*
+ * Divergence maps (api/sweep.c): a sweep's cells equal direct comparisons of
+ * the same scenarios; on the paper's coincidence line (translational torques
+ * with M1 = M4, M2 = M3, eqs. (73), (79), (68)) the divergence is zero to
+ * solver tolerance while it is not off the line; JSON Pointers create missing
+ * members; bad sweeps are refused naming the parameter.
+ */
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include <cjson/cJSON.h>
+
+#include "check.h"
+#include "divergence.h"
+#include "sweep.h"
+
+static double direct_final_position(double M1, double M2, double M3, double M4, double m0)
+{
+    sim_request r;
+    sim_request_init(&r);
+    const double M[4] = {M1, M2, M3, M4};
+    memcpy(r.torques.constant, M, sizeof M);
+    r.robot.m0 = m0;
+    r.t_end = 2;
+    r.samples = 41;
+    sim_result e, a;
+    CHECK(sim_run(&r, DYN_EXACT, &e, NULL) == 0);
+    CHECK(sim_run(&r, DYN_APPROXIMATE, &a, NULL) == 0);
+    divergence d;
+    CHECK(divergence_compute(&e, &a, &d) == 0);
+    double v = d.final_position;
+    divergence_free(&d);
+    sim_result_free(&e);
+    sim_result_free(&a);
+    return v;
+}
+
+static int decode(const char *body, sweep *s, api_error *err)
+{
+    api_limits lim;
+    api_limits_default(&lim);
+    return sweep_decode(body, strlen(body), &lim, 2500, s, err);
+}
+
+int main(void)
+{
+    sweep s;
+    api_error err;
+    /* one parameter, and a missing /robot member created on the way */
+    const char *one = "{\"base\":{\"models\":[\"exact\",\"approximate\"],\"torques\":{\"type\":\"constant\","
+                      "\"values\":[0.05,0.25,-0.05,0.2]},\"t_end\":2,\"samples\":41},"
+                      "\"parameters\":[{\"path\":\"/torques/values/0\",\"from\":-0.1,\"to\":0.1,\"steps\":5},"
+                      "{\"path\":\"/robot/m0\",\"values\":[2,3.1]}],\"metric\":\"final_position\"}";
+    CHECK(decode(one, &s, &err) == 0);
+    CHECK(s.points == 10 && s.n[0] == 5 && s.n[1] == 2);
+    for (size_t k = 0; k < s.points; k++)
+        CHECK(sweep_run_point(&s, k, &err) == 0);
+    for (size_t r = 0; r < 5; r++)
+        for (size_t c = 0; c < 2; c++) {
+            double want = direct_final_position(s.axis[0][r], 0.25, -0.05, 0.2, s.axis[1][c]);
+            CHECK(s.grid[r * 2 + c] == want); /* the same computation, bit for bit */
+        }
+    outbuf b;
+    outbuf_init(&b, 0);
+    CHECK(sweep_write_json(&b, &s) == 0);
+    char *json = outbuf_steal(&b, NULL);
+    /* the axes as run, and a 5 x 2 grid of numbers */
+    cJSON *j = cJSON_Parse(json);
+    cJSON *axes = cJSON_GetObjectItem(j, "axes"), *grid = cJSON_GetObjectItem(cJSON_GetObjectItem(j, "grid"), "approximate");
+    CHECK(cJSON_GetArraySize(cJSON_GetArrayItem(axes, 0)) == 5 && cJSON_GetArraySize(cJSON_GetArrayItem(axes, 1)) == 2);
+    CHECK(fabs(cJSON_GetArrayItem(cJSON_GetArrayItem(axes, 0), 3)->valuedouble - 0.05) < 1e-15);
+    CHECK(cJSON_GetArraySize(grid) == 5 && cJSON_GetArraySize(cJSON_GetArrayItem(grid, 4)) == 2);
+    CHECK(cJSON_GetArrayItem(cJSON_GetArrayItem(grid, 4), 1)->valuedouble == s.grid[9]);
+    cJSON_Delete(j);
+    free(json);
+    sweep_free(&s);
+
+    /* coincidence: M1 = M4 = 0.1, M2 = M3 swept on both axes */
+    const char *diag = "{\"base\":{\"torques\":{\"type\":\"constant\",\"values\":[0.1,0,0,0.1]},\"t_end\":3,\"samples\":61,"
+                       "\"solver\":{\"rtol\":1e-10,\"atol\":1e-13}},"
+                       "\"parameters\":[{\"path\":\"/torques/values/1\",\"values\":[-0.1,0,0.05,0.1]},"
+                       "{\"path\":\"/torques/values/2\",\"values\":[-0.1,0,0.05,0.1]}],\"metric\":\"max_position\"}";
+    CHECK(decode(diag, &s, &err) == 0);
+    for (size_t k = 0; k < s.points; k++)
+        CHECK(sweep_run_point(&s, k, &err) == 0);
+    double on = 0, off = INFINITY;
+    for (size_t r = 0; r < 4; r++)
+        for (size_t c = 0; c < 4; c++) {
+            double v = s.grid[r * 4 + c];
+            if (r == c)
+                on = fmax(on, v);
+            else
+                off = fmin(off, v);
+        }
+    printf("# coincidence line: max divergence on it %.3g m, least off it %.3g m\n", on, off);
+    CHECK(on < 1e-8);   /* zero to solver tolerance (rtol 1e-10 over 3 s) */
+    CHECK(off > 1e-4);  /* and clearly not zero off the line */
+    sweep_free(&s);
+
+    /* refusals */
+    CHECK(decode("{\"base\":{\"torques\":{\"type\":\"constant\",\"values\":[0,0,0,0]},\"t_end\":1},"
+                 "\"parameters\":[{\"path\":\"/torques/type\",\"values\":[1]}]}", &s, &err) == -22);
+    CHECK(strcmp(err.field, "parameters[0]") == 0);
+    CHECK(decode("{\"base\":{\"torques\":{\"type\":\"constant\",\"values\":[0,0,0,0]},\"t_end\":1},"
+                 "\"parameters\":[{\"path\":\"/t_end\",\"from\":1,\"to\":2,\"steps\":1000},"
+                 "{\"path\":\"/samples\",\"from\":2,\"to\":9,\"steps\":8}]}", &s, &err) == -22);
+    CHECK(strcmp(err.code, "limit_exceeded") == 0);
+    CHECK(decode("{\"base\":{\"torques\":{\"type\":\"constant\",\"values\":[0,0,0,0]},\"t_end\":1},"
+                 "\"parameters\":[{\"path\":\"/robot/m0\",\"values\":[2,-1]}]}", &s, &err) == -22);
+    CHECK(strcmp(err.field, "parameters") == 0 && strstr(err.message, "robot.m0"));
+    CHECK(decode("{\"base\":{\"torques\":{\"type\":\"constant\",\"values\":[0,0,0,0]},\"t_end\":1},"
+                 "\"parameters\":[{\"path\":\"/t_end\",\"values\":[1]}],\"metric\":\"fastest\"}", &s, &err) == -22);
+    CHECK(strcmp(err.field, "metric") == 0);
+    CHECK(decode("[1]", &s, &err) == -22);
+    return check_summary("test_sweep");
+}
