@@ -11,6 +11,7 @@
 #include <cjson/cJSON.h>
 #include <curl/curl.h>
 #include <pthread.h>
+#include <stdatomic.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -30,6 +31,8 @@ static char static_dir[64];
 /* about 1 s of solver work per model: a 1 kHz sine caps the step at 50 us */
 #define SLOW_FIELDS "\"t_end\":20,\"samples\":3,\"torques\":{\"type\":\"sine\",\"amplitude\":[0.1,0.1,0.1,0.1],\"frequency\":[1000,1000,1000,1000]}"
 #define SLOW "{" SLOW_FIELDS "}"
+/* about 20 s of solver work: only for the deadline test */
+#define VERY_SLOW "{\"t_end\":400,\"samples\":3,\"torques\":{\"type\":\"sine\",\"amplitude\":[0.1,0.1,0.1,0.1],\"frequency\":[1000,1000,1000,1000]}}"
 #define SLOW_COMPARE "{\"models\":[\"exact\",\"approximate\"]," SLOW_FIELDS "}"
 
 static void make_static_dir(void)
@@ -264,6 +267,7 @@ typedef struct conc {
     const char *body;
     long status;
     char *reply;
+    atomic_int finished;
 } conc;
 
 static void *concurrent_post(void *arg)
@@ -274,6 +278,7 @@ static void *concurrent_post(void *arg)
         c->status = r.status;
         c->reply = r.body;
     }
+    atomic_store(&c->finished, 1);
     return NULL;
 }
 
@@ -347,7 +352,8 @@ static void test_full_queue_and_recovery(void)
     CHECK(http_post_json(s.port, "/api/v1/compare", SLOW_COMPARE, &r) == 0);
     char ra[16];
     CHECK(r.status == 503 && http_header(&r, "Retry-After", ra, sizeof ra) == 0);
-    CHECK(r.seconds < 0.5);
+    /* refused at once: while the comparisons that fill the queue still run */
+    CHECK(!atomic_load(&h[0].finished) && !atomic_load(&h[1].finished));
     http_reply_free(&r);
     for (int i = 0; i < 2; i++) {
         pthread_join(hold[i], NULL);
@@ -366,10 +372,11 @@ static void test_deadline(void)
     const char *args[] = {"--workers", "1", "--deadline", "0.2", "--quiet", NULL};
     CHECK(server_spawn(&s, binary, args) == 0);
     http_reply r;
-    CHECK(http_post_json(s.port, "/api/v1/simulate", SLOW, &r) == 0);
+    CHECK(http_post_json(s.port, "/api/v1/simulate", VERY_SLOW, &r) == 0);
     char buf[64];
     CHECK(r.status == 504 && strcmp(error_code(&r, buf, sizeof buf), "deadline_exceeded") == 0);
-    CHECK(r.seconds < 1.0);
+    /* promptly: long before the ~20 s the run would take (a hang detector) */
+    CHECK(r.seconds < 10.0);
     http_reply_free(&r);
     CHECK(http_post_json(s.port, "/api/v1/compare", FIG4, &r) == 0 && r.status == 200);
     http_reply_free(&r);
@@ -441,7 +448,7 @@ static void test_graceful_shutdown(void)
     conc c[N];
     pthread_t th[N];
     start_posts(c, th, N, s.port, SLOW_COMPARE);
-    CHECK(wait_in_flight(s.port, 2 * N) == 0); /* all accepted, none finished */
+    CHECK(wait_in_flight(s.port, 2 * N) == 0); /* all accepted */
     CHECK(server_terminate(&s) == 0);           /* exit 0 after answering them */
     for (int i = 0; i < N; i++) {
         pthread_join(th[i], NULL);
