@@ -11,6 +11,7 @@ endif()
 # address: ASan+UBSan; thread: TSan.  Empty: none.
 set(MECANUM_SANITIZE "" CACHE STRING "Sanitizers: '', 'address' or 'thread'")
 option(MECANUM_WERROR "Treat warnings as errors" ON)
+option(MECANUM_BENCH "Build the benchmarks in bench/" ON)
 option(MECANUM_FUZZ "Build the libFuzzer targets (clang; use with MECANUM_SANITIZE=address)" OFF)
 
 add_compile_definitions(_DEFAULT_SOURCE)
@@ -52,7 +53,9 @@ add_subdirectory(model)
 add_subdirectory(api)
 add_subdirectory(cli)
 add_subdirectory(server)
-add_subdirectory(bench)
+if(MECANUM_BENCH)
+  add_subdirectory(bench)
+endif()
 
 include(CTest)
 if(BUILD_TESTING)

@@ -23,7 +23,7 @@ COPY model model
 COPY api api
 COPY cli cli
 COPY server server
-RUN cmake -S . -B /build -DCMAKE_BUILD_TYPE=Release -DBUILD_TESTING=OFF \
+RUN cmake -S . -B /build -DCMAKE_BUILD_TYPE=Release -DBUILD_TESTING=OFF -DMECANUM_BENCH=OFF \
  && cmake --build /build -j"$(nproc)" \
  && strip /build/server/mecanum-server /build/cli/mecanum-sim
 COPY static static
