@@ -31,7 +31,7 @@ COPY static static
 FROM debian:bookworm-slim AS runtime
 RUN apt-get update \
  && DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends \
-      libsundials-cvode6 libmicrohttpd12 libcjson1 \
+      libsundials-cvode6 libsundials-arkode5 libmicrohttpd12 libcjson1 \
  && apt-get clean \
  && rm -rf /var/lib/apt/lists/* /var/cache/apt/* /var/cache/debconf/*-old /usr/share/doc/* /usr/share/man/* \
  && useradd --system --uid 10001 --no-create-home --shell /usr/sbin/nologin mecanum
