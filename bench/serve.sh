@@ -28,7 +28,7 @@ for workers in 1 2; do
     name=${c%%:*} rest=${c#*:} file=${rest%%:*} per=${rest##*:}
     conns=$(awk -v w="$workers" -v p="$per" 'BEGIN { c = int(w * p); print c < 1 ? 1 : c }')
     if [ "$file" = - ]; then
-      out=$(wrk -t1 -c"$conns" -d"${secs}s" -s "$here/get.lua" "http://127.0.0.1:$port/healthz")
+      out=$(env -u BODY_FILE wrk -t1 -c"$conns" -d"${secs}s" -s "$here/post.lua" "http://127.0.0.1:$port/healthz")
     else
       out=$(BODY_FILE="$tmp/$file" wrk -t1 -c"$conns" -d"${secs}s" -s "$here/post.lua" \
         "http://127.0.0.1:$port/api/v1/$([ "${file:0:1}" = c ] && echo compare || echo simulate)")
