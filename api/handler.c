@@ -8,15 +8,27 @@
 
 #include "response.h"
 
+int api_run_model(const api_request *req, int i, sim_result *result, api_error *err)
+{
+    sim_error se;
+    int rc = sim_run(&req->sim, req->models[i], result, &se);
+    if (rc != 0)
+        api_error_from_sim(err, rc, se.message);
+    return rc;
+}
+
+void api_results_free(sim_result *results, int count)
+{
+    for (int i = 0; i < count; i++)
+        sim_result_free(&results[i]);
+}
+
 int api_run_all(const api_request *req, sim_result *results, api_error *err)
 {
     for (int i = 0; i < req->model_count; i++) {
-        sim_error se;
-        int rc = sim_run(&req->sim, req->models[i], &results[i], &se);
+        int rc = api_run_model(req, i, &results[i], err);
         if (rc != 0) {
-            api_error_from_sim(err, rc, se.message);
-            for (int k = 0; k < i; k++)
-                sim_result_free(&results[k]);
+            api_results_free(results, i);
             return rc;
         }
     }

@@ -38,6 +38,17 @@ int api_handle(api_kind kind, const char *body, size_t len, const api_limits *li
 /* Runs the decoded request's models in turn; results[i] for models[i]. */
 int api_run_all(const api_request *req, sim_result *results, api_error *err);
 
+/*
+ * Runs models[i] of *req into *result.  Returns 0, or a negative errno with
+ * *err filled as the API documents (422 solver_failed/step_limit, 504
+ * deadline_exceeded, 409 cancelled, 500).  Calls for different i, or
+ * different requests, may run at once on different threads.
+ */
+int api_run_model(const api_request *req, int i, sim_result *result, api_error *err);
+
+/* Frees results[0..count-1] (zeroed slots are fine). */
+void api_results_free(sim_result *results, int count);
+
 /* Encodes decoded request + results (all models present) into *out. */
 int api_encode(const api_request *req, const sim_result *results, api_format format,
                api_response *out);

@@ -44,6 +44,9 @@ void api_limits_default(api_limits *lim);
 
 typedef enum api_kind { API_SIMULATE = 0, API_COMPARE } api_kind;
 
+/* Most models one request runs (a comparison of all three). */
+#define API_MAX_MODELS DYN_MODEL_COUNT
+
 typedef struct api_request {
     api_kind kind;
     int model_count;                    /* 1 for simulate, 2..3 for compare */

@@ -160,7 +160,7 @@ int config_load(server_config *c, int argc, char **argv, FILE *out, FILE *err)
     if (c->queue == 0)
         c->queue = 4 * c->workers;
     /* one comparison queues one job per model: it must fit */
-    if (c->queue < DYN_MODEL_COUNT)
-        c->queue = DYN_MODEL_COUNT;
+    if (c->queue < API_MAX_MODELS)
+        c->queue = API_MAX_MODELS;
     return 0;
 }

@@ -64,10 +64,10 @@ typedef struct request_state {
 
     api_request req;
     int decoded;
-    sim_result results[DYN_MODEL_COUNT];
-    int rc[DYN_MODEL_COUNT];
-    sim_error errs[DYN_MODEL_COUNT];
-    job jobs[DYN_MODEL_COUNT];
+    sim_result results[API_MAX_MODELS];
+    int rc[API_MAX_MODELS];
+    api_error errs[API_MAX_MODELS];
+    job jobs[API_MAX_MODELS];
     atomic_int pending;
     atomic_int cancel;
     atomic_int done;
@@ -272,7 +272,7 @@ static void finish_request(request_state *rs)
     int failed = 0;
     for (int i = 0; i < rs->req.model_count && !failed; i++)
         if (rs->rc[i] != 0) {
-            api_error_from_sim(&err, rs->rc[i], rs->errs[i].message);
+            err = rs->errs[i];
             failed = 1;
         }
     if (!failed && api_encode(&rs->req, rs->results, rs->format, &rs->resp) != 0) {
@@ -284,8 +284,7 @@ static void finish_request(request_state *rs)
         if (api_encode_error(&err, &rs->resp) != 0)
             rs->resp.status = 500; /* body stays NULL: MHD thread sends a bare 500 */
     }
-    for (int i = 0; i < DYN_MODEL_COUNT; i++)
-        sim_result_free(&rs->results[i]);
+    api_results_free(rs->results, API_MAX_MODELS);
     server *s = rs->srv;
     struct MHD_Connection *conn = rs->conn;
     inflight_unlink(s, rs);
@@ -299,7 +298,7 @@ static void job_work(pool_item *item)
     job *j = (job *)item;
     request_state *rs = j->rs;
     const int i = j->index;
-    rs->rc[i] = sim_run(&rs->req.sim, rs->req.models[i], &rs->results[i], &rs->errs[i]);
+    rs->rc[i] = api_run_model(&rs->req, i, &rs->results[i], &rs->errs[i]);
     metrics_observe_simulation(rs->results[i].stats.wall_seconds, rs->results[i].stats.steps);
     if (atomic_fetch_sub_explicit(&rs->pending, 1, memory_order_acq_rel) == 1)
         finish_request(rs);
@@ -331,7 +330,7 @@ static enum MHD_Result start_simulation(request_state *rs)
         return send_error(rs, 503, "shutting_down", "the server is shutting down", "Retry-After", "5");
     rs->req.sim.solver.cancel = &rs->cancel;
     const int n = rs->req.model_count;
-    pool_item *items[DYN_MODEL_COUNT];
+    pool_item *items[API_MAX_MODELS];
     for (int i = 0; i < n; i++) {
         rs->jobs[i].item.work = job_work;
         rs->jobs[i].rs = rs;
@@ -502,8 +501,7 @@ static void on_completed(void *cls, struct MHD_Connection *conn, void **con_cls,
                 (now_s() - rs->t0) * 1e3);
     api_response_free(&rs->resp);
     api_request_free(&rs->req);
-    for (int i = 0; i < DYN_MODEL_COUNT; i++)
-        sim_result_free(&rs->results[i]);
+    api_results_free(rs->results, API_MAX_MODELS);
     free(rs->body);
     free(rs);
     atomic_fetch_sub(&s->active, 1);
