@@ -59,23 +59,6 @@ void torque_profile_free(torque_profile *p)
     p->n = 0;
 }
 
-int torque_profile_copy(torque_profile *dst, const torque_profile *src)
-{
-    *dst = *src;
-    dst->t = NULL;
-    dst->values = NULL;
-    dst->n = 0;
-    if (src->kind != TORQUE_PIECEWISE_CONSTANT && src->kind != TORQUE_PIECEWISE_LINEAR)
-        return 0;
-    if (torque_profile_alloc_knots(dst, src->n) != 0) {
-        memset(dst, 0, sizeof *dst);
-        return -ENOMEM;
-    }
-    memcpy(dst->t, src->t, src->n * sizeof *src->t);
-    memcpy(dst->values, src->values, src->n * sizeof *src->values);
-    return 0;
-}
-
 static int all_finite(const double *v, size_t n)
 {
     for (size_t i = 0; i < n; i++)

@@ -52,8 +52,6 @@ int torque_kind_parse(const char *name, torque_kind *k);
  */
 int torque_profile_alloc_knots(torque_profile *p, size_t n);
 void torque_profile_free(torque_profile *p);
-/* Deep copy; returns 0 or -ENOMEM (then *dst is zeroed). */
-int torque_profile_copy(torque_profile *dst, const torque_profile *src);
 
 /*
  * Checks the invariants above (finite numbers, increasing knots). Returns 0
