@@ -23,9 +23,7 @@ void sweep_free(sweep *s)
 {
     if (!s)
         return;
-    for (size_t k = 0; s->requests && k < s->points; k++)
-        api_request_free(&s->requests[k]);
-    free(s->requests);
+    cJSON_Delete(s->base);
     free(s->grid);
     for (int i = 0; i < SWEEP_MAX_PARAMETERS; i++)
         free(s->axis[i]);
@@ -141,6 +139,56 @@ static int decode_axis(const cJSON *p, int i, const api_limits *lim, sweep *s, a
     return 0;
 }
 
+/* Point k's request.  Returns 0, -ENOENT (a path leads to no number;
+ * *err names the parameter), -EINVAL (*err is the decoder's, naming the
+ * request field) or -ENOMEM. */
+static int build_point(const sweep *s, size_t k, api_request *out, api_error *err)
+{
+    memset(out, 0, sizeof *out);
+    cJSON *point = cJSON_Duplicate(s->base, 1);
+    if (!point) {
+        api_error_set(err, 500, "internal", NULL, "out of memory");
+        return -ENOMEM;
+    }
+    const size_t idx[SWEEP_MAX_PARAMETERS] = {k / s->n[1], k % s->n[1]};
+    for (int i = 0; i < s->nparams; i++) {
+        cJSON *target = pointer_target(point, s->paths[i]);
+        if (!target) {
+            cJSON_Delete(point);
+            param_fail(err, i, "invalid_value", "path does not lead to a number in base");
+            return -ENOENT;
+        }
+        cJSON_SetNumberValue(target, s->axis[i][idx[i]]);
+    }
+    int rc = api_request_decode_tree(point, API_COMPARE, &s->limits, out, err);
+    cJSON_Delete(point);
+    return rc;
+}
+
+/* Whether the base alone (no value set) fails to decode; *err then says why. */
+static int base_invalid(const sweep *s, api_error *err)
+{
+    api_request req;
+    int rc = api_request_decode_tree(s->base, API_COMPARE, &s->limits, &req, err);
+    api_request_free(&req);
+    return rc != 0;
+}
+
+int sweep_point_request(const sweep *s, size_t k, api_request *out, api_error *err)
+{
+    api_error e;
+    int rc = build_point(s, k, out, &e);
+    if (rc == -ENOENT || rc == -EINVAL) {
+        api_error_set(err, 422, e.code, "parameters", "at point %zu of the grid: %s", k, e.message);
+        return -EINVAL;
+    }
+    if (rc != 0)
+        *err = e;
+    else
+        out->sim.solver.cancel = s->cancel;
+    return rc;
+}
+
 int sweep_decode(const char *body, size_t len, const api_limits *lim, size_t max_points, sweep *out,
                  api_error *err)
 {
@@ -158,7 +206,6 @@ int sweep_decode(const char *body, size_t len, const api_limits *lim, size_t max
     const char *end = NULL;
     cJSON *root = cJSON_ParseWithLengthOpts(copy, len, &end, 0);
     int rc = 0;
-    cJSON *point = NULL;
     if (!root) {
         api_error_set(err, 400, "invalid_json", NULL, "the request body is not valid JSON (error near byte %zu)",
                       end ? (size_t)(end - copy) : 0);
@@ -215,40 +262,45 @@ int sweep_decode(const char *body, size_t len, const api_limits *lim, size_t max
         rc = -EINVAL;
         goto cleanup;
     }
-    out->requests = calloc(out->points, sizeof *out->requests);
-    if (!out->requests) {
-        rc = -ENOMEM;
-        goto cleanup;
-    }
-    for (size_t k = 0; k < out->points; k++) {
-        point = cJSON_Duplicate(base, 1);
-        if (!point) {
-            rc = -ENOMEM;
+    {
+        size_t checks = out->n[0] + (np > 1 ? out->n[1] : 0);
+        if (len > SWEEP_MAX_DECODE_BYTES / checks) {
+            api_error_set(err, 422, "limit_exceeded", "base",
+                          "a base of %zu bytes is too large to sweep over %zu values", len, checks);
+            rc = -EINVAL;
             goto cleanup;
         }
-        size_t idx[2] = {k / out->n[1], k % out->n[1]};
-        for (int i = 0; i < np; i++) {
-            cJSON *target = pointer_target(point, out->paths[i]);
-            if (!target) {
-                rc = param_fail(err, i, "invalid_value", "path does not lead to a number in base");
-                goto cleanup;
+    }
+    out->base = cJSON_DetachItemViaPointer(root, base);
+    out->limits = *lim;
+    /* the base, then every value of each axis with the other at its first */
+    for (int i = 0; i < np; i++)
+        for (size_t v = 0; v < out->n[i]; v++) {
+            if (i == 1 && v == 0)
+                continue; /* point 0 again */
+            size_t k = i == 0 ? v * out->n[1] : v;
+            api_request req;
+            api_error perr;
+            rc = build_point(out, k, &req, &perr);
+            if (rc == 0 && k == 0) {
+                out->model_count = req.model_count;
+                memcpy(out->models, req.models, sizeof out->models);
             }
-            cJSON_SetNumberValue(target, out->axis[i][idx[i]]);
-        }
-        api_error perr;
-        rc = api_request_decode_tree(point, API_COMPARE, lim, &out->requests[k], &perr);
-        cJSON_Delete(point);
-        point = NULL;
-        if (rc != 0) {
-            if (perr.status == 422 && k > 0) /* a value on the grid is invalid */
-                api_error_set(err, 422, perr.code, "parameters", "at point %zu of the grid: %s", k, perr.message);
-            else /* the base itself */
+            api_request_free(&req);
+            if (rc == -ENOMEM)
+                goto cleanup;
+            if (rc == -ENOENT) {
+                *err = perr;
+                rc = -EINVAL;
+            } else if (rc != 0 && k == 0 && base_invalid(out, &perr)) {
                 api_error_set(err, perr.status, perr.code, perr.field, "base: %s", perr.message);
-            goto cleanup;
+            } else if (rc != 0) {
+                api_error_set(err, 422, perr.code, "parameters", "parameters[%d] = %g: %s", i,
+                              out->axis[i][v], perr.message);
+            }
+            if (rc != 0)
+                goto cleanup;
         }
-    }
-    out->model_count = out->requests[0].model_count;
-    memcpy(out->models, out->requests[0].models, sizeof out->models);
     out->grid = malloc((size_t)(out->model_count - 1) * out->points * sizeof(double));
     if (!out->grid) {
         rc = -ENOMEM;
@@ -257,7 +309,6 @@ int sweep_decode(const char *body, size_t len, const api_limits *lim, size_t max
     for (size_t k = 0; k < (size_t)(out->model_count - 1) * out->points; k++)
         out->grid[k] = NAN;
 cleanup:
-    cJSON_Delete(point);
     cJSON_Delete(root);
     free(copy);
     if (rc != 0) {
@@ -289,7 +340,11 @@ int sweep_run_point(sweep *s, size_t k, api_error *err)
 {
     sim_result runs[DYN_MODEL_COUNT];
     memset(runs, 0, sizeof runs);
-    int rc = api_run_all(&s->requests[k], runs, err);
+    api_request req;
+    int rc = sweep_point_request(s, k, &req, err);
+    if (rc == 0)
+        rc = api_run_all(&req, runs, err);
+    api_request_free(&req);
     for (int i = 1; rc == 0 && i < s->model_count; i++) {
         divergence d;
         rc = divergence_compute(&runs[0], &runs[i], &d);

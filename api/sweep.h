@@ -14,8 +14,17 @@
  * approximate): final_position, max_position (m), max_heading (rad),
  * final_wheel_speed (largest |w_i - w_i,ref| at t_end, rad/s).
  *
- * Every point's request is built and validated when the sweep is decoded,
- * so a sweep either runs whole or is refused with the parameter at fault.
+ * Memory stays O(base + grid): the sweep keeps the base tree and builds
+ * each point's request when that point runs (sweep_run_point).  Decoding
+ * validates the base and every value of each axis (with the other
+ * parameters at their first value), so a bad value is refused up front with
+ * the parameter at fault.  A rule that ties the two parameters together
+ * (e.g. two knot times that must stay ordered) can still fail at one point;
+ * sweep_run_point then reports that point.
+ *
+ * Threads: after decoding, sweep_run_point may run for different points on
+ * different threads at once; it only reads the base and writes its own
+ * grid cells.
  *
  * Ownership: sweep_decode fills *out; sweep_free releases it (accepts NULL).
  */
@@ -41,21 +50,30 @@ typedef struct sweep {
     size_t n[SWEEP_MAX_PARAMETERS]; /* values per axis; n[1] = 1 with one parameter */
     double *axis[SWEEP_MAX_PARAMETERS];
     sweep_metric metric;
-    size_t points;           /* n[0] * n[1] */
-    api_request *requests;   /* one per point, row-major (first parameter slowest) */
+    size_t points;           /* n[0] * n[1], row-major (first parameter slowest) */
+    cJSON *base;             /* the base compare request (owned) */
+    api_limits limits;
+    const atomic_int *cancel; /* if set by the caller, every point's runs stop on it */
     int model_count;         /* of the base: reference + others */
     dyn_model models[DYN_MODEL_COUNT];
     double *grid;            /* (model_count - 1) x points, NaN until computed */
 } sweep;
 
-/* Decodes and validates; at most max_points points.  Returns 0 or -EINVAL
- * (err filled, 400/422) or -ENOMEM. */
+/* Decodes and validates; at most max_points points.  The base is decoded
+ * n[0] + n[1] times, so a body of len bytes costs about len * (n[0] + n[1])
+ * work: more than SWEEP_MAX_DECODE_BYTES of it is refused (422
+ * limit_exceeded).  Returns 0 or -EINVAL (err filled, 400/422) or -ENOMEM. */
+#define SWEEP_MAX_DECODE_BYTES ((size_t)64 << 20)
 int sweep_decode(const char *body, size_t len, const api_limits *lim, size_t max_points, sweep *out,
                  api_error *err);
 
-/* Runs every model of point k and stores its metrics in the grid; the
- * caller may run different points on different threads at once.  Returns 0
- * or a sim_run error (err filled). */
+/* Builds point k's compare request into *out (released by the caller with
+ * api_request_free, also on failure).  Returns 0, -EINVAL or -ENOMEM with
+ * *err filled, naming the point. */
+int sweep_point_request(const sweep *s, size_t k, api_request *out, api_error *err);
+
+/* Runs every model of point k and stores its metrics in the grid.  Returns 0
+ * or a negative errno with *err filled (as api_run_model: 422, 504, 409...). */
 int sweep_run_point(sweep *s, size_t k, api_error *err);
 
 /* {"reference", "metric", "parameters": [paths], "axes": [[...]...],
