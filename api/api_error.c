@@ -31,9 +31,9 @@ void api_error_from_sim(api_error *e, int rc, const char *message)
     }
 }
 
-void api_error_write_json(outbuf *b, const api_error *e)
+void api_error_write_json_object(outbuf *b, const api_error *e)
 {
-    outbuf_puts(b, "{\"error\":{\"code\":");
+    outbuf_puts(b, "{\"code\":");
     outbuf_json_string(b, e->code);
     outbuf_puts(b, ",\"message\":");
     outbuf_json_string(b, e->message);
@@ -41,5 +41,12 @@ void api_error_write_json(outbuf *b, const api_error *e)
         outbuf_puts(b, ",\"field\":");
         outbuf_json_string(b, e->field);
     }
-    outbuf_puts(b, "}}");
+    outbuf_putc(b, '}');
+}
+
+void api_error_write_json(outbuf *b, const api_error *e)
+{
+    outbuf_puts(b, "{\"error\":");
+    api_error_write_json_object(b, e);
+    outbuf_putc(b, '}');
 }

@@ -38,6 +38,8 @@ void api_error_set(api_error *e, int status, const char *code, const char *field
 void api_error_from_sim(api_error *e, int rc, const char *message);
 /* Writes the error object (no trailing newline). */
 void api_error_write_json(outbuf *b, const api_error *e);
+/* Just the inner {"code", "message"[, "field"]} object. */
+void api_error_write_json_object(outbuf *b, const api_error *e);
 
 #ifdef __cplusplus
 }

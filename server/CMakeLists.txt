@@ -14,7 +14,7 @@ add_library(mecanum_pool STATIC pool.c)
 target_include_directories(mecanum_pool PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(mecanum_pool PUBLIC Threads::Threads)
 
-add_library(mecanum_http STATIC http_server.c config.c metrics.c static_files.c probe.c ${OPENAPI_C})
+add_library(mecanum_http STATIC http_server.c sweep_jobs.c config.c metrics.c static_files.c probe.c ${OPENAPI_C})
 target_include_directories(mecanum_http PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(mecanum_http PUBLIC mecanum_api mecanum_pool PkgConfig::MHD)
 

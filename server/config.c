@@ -34,6 +34,12 @@ static const opt opts[] = {
     {"--cors-origin", "MECANUM_CORS_ORIGIN", "Access-Control-Allow-Origin value (empty: none)", T_STRING, OFF(cors_origin), sizeof(((server_config *)0)->cors_origin), 0, 0},
     {"--served-by", "MECANUM_SERVED_BY", "X-Served-By header (default: host name)", T_STRING, OFF(served_by), sizeof(((server_config *)0)->served_by), 0, 0},
     {"--grace", "MECANUM_GRACE", "seconds in-flight simulations get at shutdown", T_DOUBLE, OFF(grace_s), 0, 0, 3600},
+    {"--sweep-sync-points", "MECANUM_SWEEP_SYNC_POINTS", "sweeps with more points run as jobs (202)", T_SIZE, OFF(sweep_sync_points), 0, 1, 1000000},
+    {"--max-sweep-points", "MECANUM_MAX_SWEEP_POINTS", "most points in one sweep", T_SIZE, OFF(max_sweep_points), 0, 1, 1000000},
+    {"--max-sweeps", "MECANUM_MAX_SWEEPS", "sweeps queued or running at once", T_UINT, OFF(max_sweeps), 0, 1, 10000},
+    {"--max-jobs", "MECANUM_MAX_JOBS", "sweep jobs kept (finished ones too)", T_UINT, OFF(max_jobs), 0, 1, 100000},
+    {"--job-ttl", "MECANUM_JOB_TTL", "seconds a finished job's result is kept", T_DOUBLE, OFF(job_ttl_s), 0, 1, 604800},
+    {"--job-deadline", "MECANUM_JOB_DEADLINE", "wall-clock limit of a sweep job, seconds", T_DOUBLE, OFF(job_deadline_s), 0, 0.001, 604800},
     {"--port-file", "MECANUM_PORT_FILE", "write the bound port to this file", T_STRING, OFF(port_file), sizeof(((server_config *)0)->port_file), 0, 0},
     {"--quiet", "MECANUM_QUIET", "no access log", T_FLAG, OFF(quiet), 0, 0, 1},
 };
@@ -55,6 +61,12 @@ static void defaults(server_config *c)
     c->max_connections = 1000;
     c->per_ip_limit = 0;
     c->grace_s = 10.0;
+    c->sweep_sync_points = 256;
+    c->max_sweep_points = 10000;
+    c->max_sweeps = 8;
+    c->max_jobs = 32;
+    c->job_ttl_s = 600;
+    c->job_deadline_s = 1800;
     if (gethostname(c->served_by, sizeof c->served_by - 1) != 0)
         snprintf(c->served_by, sizeof c->served_by, "mecanum-server");
 }

@@ -25,6 +25,12 @@ typedef struct server_config {
     char served_by[128];    /* X-Served-By value */
     char port_file[4096];   /* if set, the bound port is written here */
     double grace_s;         /* shutdown: how long in-flight work may finish */
+    size_t sweep_sync_points; /* larger sweeps run as jobs (202) */
+    size_t max_sweep_points;
+    unsigned max_sweeps;    /* sweeps queued or running at once */
+    unsigned max_jobs;      /* asynchronous job records kept */
+    double job_ttl_s;       /* a finished job's result is kept this long */
+    double job_deadline_s;  /* wall-clock limit of an asynchronous sweep */
     int quiet;
 } server_config;
 

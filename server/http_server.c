@@ -21,6 +21,7 @@
 #include "openapi_doc.h"
 #include "pool.h"
 #include "static_files.h"
+#include "sweep_jobs.h"
 
 /* Most bytes of an oversized body we read and drop before closing. */
 #define DISCARD_LIMIT ((size_t)16 << 20)
@@ -29,6 +30,7 @@ struct server {
     server_config cfg;
     struct MHD_Daemon *daemon;
     pool *workers;
+    sweep_jobs *sweeps;
     static_root root;
     int has_root;
     int port;
@@ -157,6 +159,7 @@ typedef struct route {
 
 static const route routes[] = {
     {"/api/v1/simulate", EP_SIMULATE, 1}, {"/api/v1/compare", EP_COMPARE, 1},
+    {"/api/v1/sweep", EP_SWEEP, 1},       {"/api/v1/limits", EP_LIMITS, 0},
     {"/api/v1/models", EP_MODELS, 0},     {"/api/v1/presets", EP_PRESETS, 0},
     {"/api/v1/openapi.json", EP_OPENAPI, 0}, {"/healthz", EP_HEALTHZ, 0},
     {"/readyz", EP_READYZ, 0},            {"/metrics", EP_METRICS, 0},
@@ -227,10 +230,25 @@ static enum MHD_Result serve_get(request_state *rs, const route *rt)
         }
         outbuf_puts(&b, "{\"status\":\"ready\"}");
         return send_buf(rs, 200, "application/json", &b, NULL, NULL);
+    case EP_LIMITS: {
+        const server_config *c = &s->cfg;
+        outbuf_printf(&b,
+                      "{\"max_body\":%zu,\"max_samples\":%zu,\"max_t_end\":%.17g,\"max_knots\":%zu,"
+                      "\"max_steps\":%ld,\"deadline_s\":%.17g,\"workers\":%u,\"sweep_sync_points\":%zu,"
+                      "\"max_sweep_points\":%zu,\"max_sweeps\":%u,\"max_jobs\":%u,\"job_ttl_s\":%.17g,"
+                      "\"job_deadline_s\":%.17g}",
+                      c->max_body, c->limits.max_samples, c->limits.max_t_end, c->limits.max_knots,
+                      c->limits.max_steps, c->limits.deadline_s, c->workers, c->sweep_sync_points,
+                      c->max_sweep_points, c->max_sweeps, c->max_jobs, c->job_ttl_s, c->job_deadline_s);
+        return send_buf(rs, 200, "application/json", &b, NULL, NULL);
+    }
     case EP_METRICS: {
         pool_stats st;
         pool_get_stats(s->workers, &st);
         metrics_write(&b, st.queued, st.busy, st.workers);
+        size_t active, kept;
+        sweep_jobs_counts(s->sweeps, &active, &kept);
+        metrics_write_sweeps(&b, active, kept);
         return send_buf(rs, 200, "text/plain; version=0.0.4; charset=utf-8", &b, NULL, NULL);
     }
     default:
@@ -360,6 +378,156 @@ static enum MHD_Result start_simulation(request_state *rs)
     return MHD_YES;
 }
 
+/* ---- sweeps ---- */
+
+/* Runs on the sweep dispatcher thread when a synchronous sweep finished. */
+static void on_sweep_done(void *ctx, int status, char *body, size_t len)
+{
+    request_state *rs = ctx;
+    rs->resp.status = status;
+    rs->resp.content_type = "application/json";
+    rs->resp.body = body;
+    rs->resp.len = len;
+    struct MHD_Connection *conn = rs->conn;
+    atomic_store_explicit(&rs->done, 1, memory_order_release);
+    if (atomic_fetch_sub_explicit(&rs->gate, 1, memory_order_acq_rel) == 1)
+        MHD_resume_connection(conn); /* rs is MHD's thread's again: not touched after */
+}
+
+static int prefers_async(struct MHD_Connection *conn)
+{
+    const char *p = MHD_lookup_connection_value(conn, MHD_HEADER_KIND, "Prefer");
+    for (; p && *p; p++)
+        if (strncasecmp(p, "respond-async", 13) == 0)
+            return 1;
+    return 0;
+}
+
+static enum MHD_Result refuse_sweep(request_state *rs, int rc)
+{
+    metrics_count_rejected();
+    if (rc == -EPIPE)
+        return send_error(rs, 503, "shutting_down", "the server is shutting down", "Retry-After", "5");
+    if (rc == -EAGAIN)
+        return send_error(rs, 503, "too_many_sweeps",
+                          "the server runs as many sweeps (or keeps as many jobs) as it may; retry later",
+                          "Retry-After", "2");
+    return send_error(rs, 500, "internal", "cannot start the sweep", NULL, NULL);
+}
+
+/* Sweeps up to sweep_sync_points points (without Prefer: respond-async) are
+ * answered on this connection; larger ones become jobs (202 + Location). */
+static enum MHD_Result start_sweep(request_state *rs)
+{
+    server *s = rs->srv;
+    api_error err;
+    sweep sw;
+    rs->decoded = 1;
+    if (sweep_decode(rs->body ? rs->body : "", rs->len, &s->cfg.limits, s->cfg.max_sweep_points, &sw,
+                     &err) != 0)
+        return send_api_error(rs, &err);
+    free(rs->body);
+    rs->body = NULL;
+    rs->cap = 0;
+    if (sw.points > s->cfg.sweep_sync_points || prefers_async(rs->conn)) {
+        char id[SWEEP_JOB_ID_LEN + 1];
+        int rc = sweep_jobs_submit(s->sweeps, &sw, NULL, NULL, id);
+        if (rc != 0) {
+            sweep_free(&sw);
+            return refuse_sweep(rs, rc);
+        }
+        sweep_job_info info;
+        if (sweep_jobs_info(s->sweeps, id, &info) != 0)
+            return send_error(rs, 500, "internal", "the job vanished", NULL, NULL);
+        char location[64];
+        snprintf(location, sizeof location, "/api/v1/jobs/%s", id);
+        outbuf b;
+        outbuf_init(&b, 0);
+        sweep_job_info_write_json(&b, &info);
+        return send_buf(rs, 202, "application/json", &b, MHD_HTTP_HEADER_LOCATION, location);
+    }
+    atomic_store(&rs->gate, 2); /* as in start_simulation */
+    int rc = sweep_jobs_submit(s->sweeps, &sw, on_sweep_done, rs, NULL);
+    if (rc != 0) {
+        sweep_free(&sw);
+        return refuse_sweep(rs, rc);
+    }
+    struct MHD_Connection *conn = rs->conn;
+    MHD_suspend_connection(conn);
+    if (atomic_fetch_sub_explicit(&rs->gate, 1, memory_order_acq_rel) == 1)
+        MHD_resume_connection(conn);
+    return MHD_YES;
+}
+
+static int is_job_id(const char *p, size_t n)
+{
+    if (n != SWEEP_JOB_ID_LEN)
+        return 0;
+    for (size_t i = 0; i < n; i++)
+        if (!((p[i] >= '0' && p[i] <= '9') || (p[i] >= 'a' && p[i] <= 'f')))
+            return 0;
+    return 1;
+}
+
+/* GET|DELETE /api/v1/jobs/{id}, GET /api/v1/jobs/{id}/result */
+static enum MHD_Result serve_job(request_state *rs, const char *url, const char *method)
+{
+    server *s = rs->srv;
+    const char *id = url + strlen("/api/v1/jobs/");
+    size_t n = strcspn(id, "/");
+    const char *rest = id + n;
+    const int result = strcmp(rest, "/result") == 0;
+    if (!is_job_id(id, n) || (*rest && !result))
+        return send_error(rs, 404, "not_found", "no such job (ids are 32 hex digits)", NULL, NULL);
+    char key[SWEEP_JOB_ID_LEN + 1];
+    memcpy(key, id, n);
+    key[n] = '\0';
+    const int del = strcmp(method, MHD_HTTP_METHOD_DELETE) == 0;
+    if (!is_get(method) && !(del && !result))
+        return send_error(rs, 405, "method_not_allowed",
+                          result ? "a job's result takes GET or HEAD" : "a job takes GET, HEAD or DELETE",
+                          MHD_HTTP_HEADER_ALLOW, result ? "GET, HEAD" : "GET, HEAD, DELETE");
+    sweep_job_info info;
+    outbuf b;
+    outbuf_init(&b, 0);
+    if (result) {
+        char *body;
+        size_t len;
+        int rc = sweep_jobs_result(s->sweeps, key, &info, &body, &len);
+        if (rc == 0)
+            return send_owned(rs, 200, "application/json", body, len, NULL, NULL);
+        if (rc == -ENOENT)
+            return send_error(rs, 404, "not_found", "no such job (unknown, expired or deleted)", NULL, NULL);
+        if (rc == -ENOMEM)
+            return send_error(rs, 500, "internal", "out of memory", NULL, NULL);
+        api_error e;
+        if (info.status == SWEEP_FAILED)
+            api_error_set(&e, 409, "job_failed", info.error.field, "the sweep failed: %s", info.error.message);
+        else if (info.status == SWEEP_CANCELLED)
+            api_error_set(&e, 409, "cancelled", NULL, "the sweep was cancelled");
+        else
+            api_error_set(&e, 409, "not_finished", NULL, "the sweep is %s (%.0f %% done); poll /api/v1/jobs/%s",
+                          sweep_job_status_name(info.status), 100 * info.progress, key);
+        return send_api_error(rs, &e);
+    }
+    int rc = del ? sweep_jobs_cancel(s->sweeps, key, &info) : sweep_jobs_info(s->sweeps, key, &info);
+    if (rc == -ENOENT)
+        return send_error(rs, 404, "not_found", "no such job (unknown, expired or deleted)", NULL, NULL);
+    if (rc == 1) { /* a finished job, now forgotten */
+        struct MHD_Response *r = MHD_create_response_from_buffer(0, NULL, MHD_RESPMEM_PERSISTENT);
+        if (!r)
+            return MHD_NO;
+        add_common_headers(s, r, "application/json");
+        MHD_add_response_header(r, MHD_HTTP_HEADER_CACHE_CONTROL, "no-store");
+        rs->status = 204;
+        enum MHD_Result ret = MHD_queue_response(rs->conn, MHD_HTTP_NO_CONTENT, r);
+        MHD_destroy_response(r);
+        return ret;
+    }
+    sweep_job_info_write_json(&b, &info);
+    return send_buf(rs, 200, "application/json", &b, NULL, NULL);
+}
+
 static enum MHD_Result deliver(request_state *rs)
 {
     if (!rs->resp.body)
@@ -400,7 +568,8 @@ static enum MHD_Result on_request(void *cls, struct MHD_Connection *conn, const 
         *con_cls = rs;
 
         const route *rt = find_route(url);
-        rs->ep = rt ? rt->ep : (strncmp(url, "/api/", 5) == 0 ? EP_OTHER : EP_STATIC);
+        const int is_job = strncmp(url, "/api/v1/jobs/", 13) == 0;
+        rs->ep = rt ? rt->ep : is_job ? EP_JOBS : (strncmp(url, "/api/", 5) == 0 ? EP_OTHER : EP_STATIC);
         if (s->cfg.cors_origin[0] && strcmp(method, MHD_HTTP_METHOD_OPTIONS) == 0) {
             outbuf b;
             outbuf_init(&b, 0);
@@ -409,13 +578,16 @@ static enum MHD_Result on_request(void *cls, struct MHD_Connection *conn, const 
             if (!r)
                 return MHD_NO;
             add_common_headers(s, r, "text/plain");
-            MHD_add_response_header(r, "Access-Control-Allow-Methods", "GET, HEAD, POST, OPTIONS");
-            MHD_add_response_header(r, "Access-Control-Allow-Headers", "Content-Type, Accept");
+            MHD_add_response_header(r, "Access-Control-Allow-Methods", "GET, HEAD, POST, DELETE, OPTIONS");
+            MHD_add_response_header(r, "Access-Control-Allow-Headers", "Content-Type, Accept, Prefer");
+            MHD_add_response_header(r, "Access-Control-Expose-Headers", "Location, Retry-After, X-Served-By");
             MHD_add_response_header(r, "Access-Control-Max-Age", "600");
             enum MHD_Result ret = MHD_queue_response(conn, MHD_HTTP_NO_CONTENT, r);
             MHD_destroy_response(r);
             return ret;
         }
+        if (is_job)
+            return serve_job(rs, url, method);
         if (!rt) {
             if (rs->ep == EP_OTHER)
                 return send_error(rs, 404, "not_found", "no such endpoint", NULL, NULL);
@@ -482,7 +654,7 @@ static enum MHD_Result on_request(void *cls, struct MHD_Connection *conn, const 
         return send_error(rs, 413, "body_too_large", "the request body is larger than the limit",
                           MHD_HTTP_HEADER_CONNECTION, "close");
     if (rs->is_post && !rs->decoded)
-        return start_simulation(rs);
+        return rs->ep == EP_SWEEP ? start_sweep(rs) : start_simulation(rs);
     return MHD_YES;
 }
 
@@ -539,6 +711,18 @@ int server_start(const server_config *cfg, server **out)
         fprintf(stderr, "mecanum-server: cannot start %u workers: %s\n", cfg->workers, strerror(-rc));
         goto fail;
     }
+    /* window: every worker busy plus one point ready, so the pool never idles
+     * between points while single requests wait behind at most that many */
+    const sweep_jobs_config jc = {
+        .window = cfg->workers + 1, .max_active = cfg->max_sweeps, .max_kept = cfg->max_jobs,
+        .ttl_s = cfg->job_ttl_s, .sync_deadline_s = cfg->limits.deadline_s,
+        .async_deadline_s = cfg->job_deadline_s,
+    };
+    rc = sweep_jobs_create(s->workers, &jc, &s->sweeps);
+    if (rc != 0) {
+        fprintf(stderr, "mecanum-server: cannot start the sweep dispatcher: %s\n", strerror(-rc));
+        goto fail;
+    }
     struct sockaddr_in addr = {.sin_family = AF_INET, .sin_port = htons((uint16_t)cfg->port)};
     if (inet_pton(AF_INET, cfg->bind, &addr.sin_addr) != 1) {
         fprintf(stderr, "mecanum-server: --bind '%s' is not an IPv4 address\n", cfg->bind);
@@ -564,6 +748,7 @@ int server_start(const server_config *cfg, server **out)
     *out = s;
     return 0;
 fail:
+    sweep_jobs_destroy(s->sweeps);
     pool_destroy(s->workers);
     pthread_mutex_destroy(&s->inflight_lock);
     free(s);
@@ -583,6 +768,9 @@ void server_stop(server *s)
     MHD_socket listen_fd = MHD_quiesce_daemon(s->daemon);
     if (listen_fd != MHD_INVALID_SOCKET)
         close(listen_fd);
+    /* Sweeps are cancelled at once (waiting sweep clients get 503 and may
+     * retry on another replica; jobs are lost on restart anyway). */
+    sweep_jobs_stop(s->sweeps);
     if (pool_wait_idle(s->workers, (long)(s->cfg.grace_s * 1000)) != 0) {
         pthread_mutex_lock(&s->inflight_lock);
         for (request_state *rs = s->inflight; rs; rs = rs->next)
@@ -595,6 +783,7 @@ void server_stop(server *s)
     for (int i = 0; i < 200 && atomic_load(&s->active) > 0; i++)
         usleep(10000);
     MHD_stop_daemon(s->daemon);
+    sweep_jobs_destroy(s->sweeps);
     pool_destroy(s->workers);
     pthread_mutex_destroy(&s->inflight_lock);
     free(s);

@@ -4,8 +4,8 @@
 #include <stdatomic.h>
 
 static const char *const ep_names[EP_COUNT] = {
-    "simulate", "compare", "models", "presets", "openapi", "healthz", "readyz",
-    "metrics", "static", "other",
+    "simulate", "compare", "sweep", "jobs", "models", "presets", "limits", "openapi",
+    "healthz", "readyz", "metrics", "static", "other",
 };
 static const int statuses[] = {200, 202, 204, 304, 400, 404, 405, 409, 413, 414,
                                415, 422, 431, 500, 503, 504};
@@ -108,4 +108,16 @@ void metrics_write(outbuf *b, unsigned long queued, unsigned long busy, unsigned
                   "mecanum_workers %lu\n",
                   atomic_load_explicit(&sim_steps, memory_order_relaxed),
                   atomic_load_explicit(&rejected, memory_order_relaxed), queued, busy, workers);
+}
+
+void metrics_write_sweeps(outbuf *b, unsigned long active, unsigned long kept)
+{
+    outbuf_printf(b,
+                  "# HELP mecanum_sweeps_active Sweeps queued or running.\n"
+                  "# TYPE mecanum_sweeps_active gauge\n"
+                  "mecanum_sweeps_active %lu\n"
+                  "# HELP mecanum_sweep_jobs_kept Asynchronous sweep jobs held in memory.\n"
+                  "# TYPE mecanum_sweep_jobs_kept gauge\n"
+                  "mecanum_sweep_jobs_kept %lu\n",
+                  active, kept);
 }
