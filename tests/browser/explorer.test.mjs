@@ -245,3 +245,90 @@ test('a busy server (503) is retried politely and said so', async () => {
   assert.equal(refused, 2);
   await context.close();
 });
+
+const setField = (page, field, value) => page.fill(`[data-field="${field}"]`, String(value));
+
+test('the divergence map runs in parallel parts, draws the coincidence line, and a click opens the cell', async () => {
+  const { page, context, problems } = await openPage();
+  await waitDone(page);
+  // base M1 = M4 = 0.1, M2 = M3 swept: (79) M1 + M3 = M2 + M4 is the diagonal M3 = M2
+  await page.selectOption('#torque-type', 'constant');
+  for (const [i, v] of [0.1, 0, 0, 0.1].entries()) await setField(page, `torques.values[${i}]`, v);
+  await setField(page, 't_end', 3);
+  await page.click('#tab-map');
+  assert.equal(await page.isVisible('#map-view'), true);
+  assert.equal(await page.isVisible('#results'), false);
+  await page.selectOption('#map-path-0', '/torques/values/1');
+  await page.selectOption('#map-path-1', '/torques/values/2');
+  for (const a of [0, 1]) {
+    await page.fill(`#map-from-${a}`, '-0.1');
+    await page.fill(`#map-to-${a}`, '0.1');
+    await page.fill(`#map-steps-${a}`, '9');
+  }
+  const sweeps = [];
+  page.on('request', (r) => { if (r.url().endsWith('/api/v1/sweep')) sweeps.push(JSON.parse(r.postData())); });
+  await page.click('#map-run');
+  await page.waitForFunction(() => /^Done/.test(document.getElementById('map-status').textContent), null, { timeout: 60000 });
+  assert.equal(await page.$eval('#map-progress', (p) => p.value), 1);
+  assert.ok(sweeps.length > 1, `split into ${sweeps.length} sub-sweeps`);
+  // the parts cover the first axis exactly once, in order
+  const sent = sweeps.flatMap((s) => s.parameters[0].values);
+  assert.equal(sent.length, 9);
+  const m = await page.evaluate(() => ({ axes: window.mecanumApp.map.result.axes, grid: window.mecanumApp.map.result.grid,
+    lines: window.mecanumApp.map.lines }));
+  assert.equal(m.grid.length, 9);
+  let on = 0, off = Infinity;
+  for (let i = 0; i < 9; i++)
+    for (let j = 0; j < 9; j++) {
+      if (i === j) on = Math.max(on, m.grid[i][j]);
+      else off = Math.min(off, m.grid[i][j]);
+    }
+  assert.ok(on < 1e-6, `on the line (79) the models coincide: ${on} m`);
+  assert.ok(off > 1e-4, `off it they do not: ${off} m`);
+  const l79 = m.lines.find((l) => l.name.startsWith('(79)'));
+  assert.ok(l79, `coincidence line drawn: ${JSON.stringify(m.lines)}`);
+  // over the whole map, half a cell (0.0125) beyond the outer values
+  assert.ok(Math.abs(l79.x[0] + 0.1125) < 1e-12 && Math.abs(l79.x[1] - 0.1125) < 1e-12, `x: ${l79.x}`);
+  assert.ok(Math.abs(l79.y[0] - l79.x[0]) < 1e-12 && Math.abs(l79.y[1] - l79.x[1]) < 1e-12, `y = x: ${l79.y}`);
+  assert.ok(await page.$('#plot-map .heatmaplayer image, #plot-map .hm image'), 'heatmap drawn');
+  assert.ok((await plotLines(page, 'plot-map')).extent > 200, 'the line spans the map');
+  await page.locator('#map-view').screenshot({ path: join(ARTIFACTS, 'divergence-map.png') });
+
+  // click the cell M2 = axes[0][6], M3 = axes[1][2]
+  const [x, y] = [m.axes[0][6], m.axes[1][2]];
+  const pos = await page.evaluate(([cx, cy]) => {
+    const gd = document.getElementById('plot-map');
+    const xa = gd._fullLayout.xaxis, ya = gd._fullLayout.yaxis;
+    const box = gd.querySelector('.nsewdrag').getBoundingClientRect();
+    return { x: box.left + xa.l2p(cx), y: box.top + ya.l2p(cy) };
+  }, [x, y]);
+  await page.evaluate(() => { document.getElementById('status').textContent = ''; });
+  await page.mouse.click(pos.x, pos.y);
+  await waitDone(page);
+  assert.equal(await page.isVisible('#results'), true);
+  assert.equal(Number(await page.inputValue('[data-field="torques.values[1]"]')), x);
+  assert.equal(Number(await page.inputValue('[data-field="torques.values[2]"]')), y);
+  assert.equal(Number(await page.inputValue('[data-field="torques.values[0]"]')), 0.1);
+  assert.equal((await plotLines(page, 'plot-path')).traces, 3, 'the comparison ran');
+  assert.deepEqual(problems, []);
+  await context.close();
+});
+
+test('a map can be cancelled, and a bad range is refused at its field', async () => {
+  const { page, context } = await openPage();
+  await waitDone(page);
+  await page.click('#tab-map');
+  await page.fill('#map-steps-0', '1');
+  await page.click('#map-run');
+  await page.waitForFunction(() => /ranges/.test(document.getElementById('map-status').textContent));
+  assert.match(await page.textContent('#map-param-0 .field-error'), /steps/);
+  await page.fill('#map-steps-0', '60');
+  await page.fill('#map-steps-1', '60');
+  await page.click('#map-run');
+  await page.waitForFunction(() => document.getElementById('map-progress').value > 0, null, { timeout: 30000 });
+  await page.click('#map-cancel');
+  await page.waitForFunction(() => /^Cancelled/.test(document.getElementById('map-status').textContent));
+  assert.ok(await page.$eval('#map-progress', (p) => p.value) < 1);
+  assert.equal(await page.isEnabled('#map-run'), true);
+  await context.close();
+});
