@@ -21,3 +21,5 @@ pid=$!
 trap 'kill $pid 2>/dev/null; rm -rf "$tmp"' EXIT
 for i in $(seq 100); do [ -s "$tmp/port" ] && break; sleep 0.05; done
 /usr/bin/python3 bench/peer_scipy.py "$(cat "$tmp/port")"
+kill $pid 2>/dev/null || true
+echo "## 5. sweeps (50 x 50 map)"; bash bench/sweep.sh build-release 2>/dev/null

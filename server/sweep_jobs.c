@@ -53,6 +53,8 @@ struct sweep_jobs {
     sweep_job *jobs;       /* unfinished sweeps and kept async jobs */
     size_t active, kept, inflight;
     unsigned long long serial; /* dispatch counter, for ties in fair sharing */
+    unsigned long long events; /* bumped with every wake signal: none is lost
+                                * while the dispatcher has the lock released */
     int stopping, stopped;
 };
 
@@ -91,6 +93,7 @@ static void cancel_job(sweep_jobs *m, sweep_job *j, cancel_reason why)
         return;
     j->reason = why;
     atomic_store(&j->cancel, 1);
+    m->events++;
     pthread_cond_signal(&m->wake);
 }
 
@@ -113,6 +116,7 @@ static void point_work(pool_item *item)
         j->reason = BY_ERROR;
         atomic_store(&j->cancel, 1);
     }
+    m->events++;
     pthread_cond_signal(&m->wake);
     pthread_mutex_unlock(&m->lock);
     free(pi);
@@ -293,11 +297,14 @@ static void *dispatcher_main(void *arg)
     sweep_jobs *m = arg;
     pthread_mutex_lock(&m->lock);
     for (;;) {
+        const unsigned long long seen = m->events;
         double next = enforce_times(m, now_s());
         int blocked = dispatch(m);
         finish_ready(m);
         if (m->stopping && m->active == 0)
             break;
+        if (m->events != seen)
+            continue; /* something happened while the lock was released */
         struct timespec ts;
         clock_gettime(CLOCK_MONOTONIC, &ts);
         long long ns = blocked ? RETRY_NS : (long long)(fmax(0.001, next - now_s()) * 1e9);
@@ -383,6 +390,7 @@ int sweep_jobs_submit(sweep_jobs *m, sweep *s, sweep_done_fn done, void *ctx, ch
             m->kept++;
             memcpy(id, j->id, sizeof j->id);
         }
+        m->events++;
         pthread_cond_signal(&m->wake);
     }
     pthread_mutex_unlock(&m->lock);
@@ -509,6 +517,7 @@ void sweep_jobs_stop(sweep_jobs *m)
     m->stopping = 1;
     for (sweep_job *j = m->jobs; j; j = j->next_job)
         cancel_job(m, j, BY_SHUTDOWN);
+    m->events++;
     pthread_cond_signal(&m->wake);
     const int join = m->thread_started;
     m->thread_started = 0;
