@@ -36,7 +36,7 @@ RUN apt-get update \
  && rm -rf /var/lib/apt/lists/* /var/cache/apt/* /var/cache/debconf/*-old /usr/share/doc/* /usr/share/man/* \
  && useradd --system --uid 10001 --no-create-home --shell /usr/sbin/nologin mecanum
 COPY --from=build /build/server/mecanum-server /build/cli/mecanum-sim /usr/local/bin/
-COPY --from=build /src/static/index.html /src/static/app.js /src/static/style.css /src/static/favicon.svg /usr/share/mecanum/static/
+COPY --from=build /src/static/index.html /src/static/app.js /src/static/map.js /src/static/style.css /src/static/favicon.svg /usr/share/mecanum/static/
 COPY --from=build /src/static/node_modules/plotly.js-dist-min/plotly.min.js /usr/share/mecanum/static/node_modules/plotly.js-dist-min/
 ENV MECANUM_PORT=8080 \
     MECANUM_BIND=0.0.0.0 \

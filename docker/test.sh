@@ -3,6 +3,7 @@
 # or, where no Docker daemon answers, podman (prepared by
 # ../shared/container/setup-podman.sh); starts docker/compose.yaml; checks
 # /healthz, simulate and compare through nginx, spreading over replicas, a
+# map split into parallel sub-sweeps reaching several replicas, a
 # replica killed under load, and a graceful stop; tears everything down.
 # Prints figures; exits non-zero on the first failed check.
 set -euo pipefail
@@ -54,7 +55,12 @@ out=$(curl -sf -m 10 -H "$json" -d "$sim" "$base/api/v1/simulate") || die "simul
 case "$out" in '{"model":"exact"'*'"series":{"t":[0,0.01,'*) ok "simulate through nginx" ;; *) die "simulate body: ${out:0:100}" ;; esac
 out=$(curl -sf -m 10 -H "$json" -d "$cmp" "$base/api/v1/compare") || die "compare"
 case "$out" in *'"divergence":{"approximate":{"position":['*) ok "compare through nginx" ;; *) die "compare body" ;; esac
-curl -sf -m 5 "$base/" | grep -q 'Mecanum robot explorer' && ok "the page through nginx" || die "page"
+curl -sf -m 5 "$base/" | grep -q 'Mecanum robot explorer' || die "page"
+# every script and stylesheet the page names is in the image
+for asset in $(curl -sf -m 5 "$base/" | grep -o '\(src\|href\)="[^"]*\.\(js\|css\|svg\)"' | sed 's/.*="\(.*\)"/\1/'); do
+  curl -sf -m 5 -o /dev/null "$base/${asset#/}" || die "the page's $asset is not served"
+done
+ok "the page and its assets through nginx"
 
 declare -A seen=()
 for i in $(seq 1 30); do
@@ -63,6 +69,24 @@ for i in $(seq 1 30); do
 done
 [ "${#seen[@]}" -ge 2 ] || die "requests reached only ${!seen[*]}"
 ok "30 requests spread over ${#seen[@]} replicas (${!seen[*]})"
+
+# a map as the page sends it: 6 synchronous sub-sweeps at once, spread over
+# the replicas by the balancer
+tmp=$(mktemp -d)
+for c in 0 1 2 3 4 5; do
+  part="{\"base\":{\"torques\":{\"type\":\"constant\",\"values\":[0.1,0,0,0.1]},\"t_end\":3,\"samples\":31},\"parameters\":[{\"path\":\"/torques/values/1\",\"values\":[$(awk -v c=$c 'BEGIN { printf "%.2f,%.2f", -0.1 + 0.04 * c, -0.08 + 0.04 * c }')]},{\"path\":\"/torques/values/2\",\"from\":-0.1,\"to\":0.1,\"steps\":11}]}"
+  curl -s -m 30 -D "$tmp/h$c" -o "$tmp/b$c" -H "$json" -d "$part" "$base/api/v1/sweep" &
+done
+wait
+declare -A swept=()
+for c in 0 1 2 3 4 5; do
+  grep -q '^HTTP/1.1 200' "$tmp/h$c" || die "sub-sweep $c: $(head -1 "$tmp/h$c") $(head -c 200 "$tmp/b$c")"
+  grep -q '"grid":{"approximate":\[\[' "$tmp/b$c" || die "sub-sweep $c body: $(head -c 200 "$tmp/b$c")"
+  swept[$(tr -d '\r' < "$tmp/h$c" | sed -n 's/^X-Served-By: //Ip')]=1
+done
+[ "${#swept[@]}" -ge 2 ] || die "sub-sweeps reached only ${!swept[*]}"
+ok "a 12 x 11 map in 6 parallel sub-sweeps through nginx, answered by ${#swept[@]} replicas"
+rm -rf "$tmp"
 
 # kill a replica while 4 clients keep sending; count failures
 victim=$("$engine" ps -q --filter "label=com.docker.compose.project=$project" --filter label=com.docker.compose.service=app2)

@@ -116,14 +116,23 @@ static void test_endpoints(int port)
     cJSON_Delete(j);
     http_reply_free(&r);
 
+    /* the limits the page reads, as configured */
+    CHECK(http_request(port, "GET", "/api/v1/limits", NULL, NULL, &r) == 0 && r.status == 200);
+    j = parse(&r);
+    CHECK(cJSON_GetObjectItem(j, "sweep_sync_points") && cJSON_GetObjectItem(j, "sweep_sync_points")->valuedouble == 256);
+    CHECK(cJSON_GetObjectItem(j, "workers") && cJSON_GetObjectItem(j, "workers")->valuedouble == 2);
+    CHECK(cJSON_GetObjectItem(j, "max_samples") && cJSON_GetObjectItem(j, "max_samples")->valuedouble == 100000);
+    cJSON_Delete(j);
+    http_reply_free(&r);
+
     /* OpenAPI: valid JSON, 3.1, and every request example really runs */
     CHECK(http_request(port, "GET", "/api/v1/openapi.json", NULL, NULL, &r) == 0 && r.status == 200);
     j = parse(&r);
     CHECK(j != NULL);
     CHECK(strcmp(cJSON_GetObjectItem(j, "openapi")->valuestring, "3.1.0") == 0);
     int examples = 0;
-    const char *const paths[] = {"/api/v1/simulate", "/api/v1/compare"};
-    for (int i = 0; i < 2; i++) {
+    const char *const paths[] = {"/api/v1/simulate", "/api/v1/compare", "/api/v1/sweep"};
+    for (int i = 0; i < 3; i++) {
         cJSON *ex = cJSON_GetObjectItem(
             cJSON_GetObjectItem(
                 cJSON_GetObjectItem(cJSON_GetObjectItem(cJSON_GetObjectItem(
@@ -144,7 +153,7 @@ static void test_endpoints(int port)
             free(body);
         }
     }
-    CHECK(examples == 4);
+    CHECK(examples == 6);
     cJSON_Delete(j);
     http_reply_free(&r);
 
