@@ -231,6 +231,11 @@ int sweep_decode(const char *body, size_t len, const api_limits *lim, size_t max
         rc = -EINVAL;
         goto cleanup;
     }
+    if (!cJSON_IsObject(base)) {
+        api_error_set(err, 422, "invalid_type", "base", "base must be a compare request (a JSON object)");
+        rc = -EINVAL;
+        goto cleanup;
+    }
     out->metric = SWEEP_FINAL_POSITION;
     if (metric) {
         int found = 0;

@@ -62,6 +62,7 @@ typedef struct request_state {
     char *body;
     size_t len, cap;
     int too_large;
+    int prefer_async; /* sweep sent with Prefer: respond-async */
     size_t discarded; /* bytes read and dropped after too_large */
 
     api_request req;
@@ -75,6 +76,8 @@ typedef struct request_state {
     atomic_int done;
     atomic_int gate; /* see start_simulation */
     api_response resp;
+    const char *resp_header;  /* one extra header for resp, or NULL */
+    char resp_header_value[64];
     struct request_state *next, *prev; /* inflight list */
 } request_state;
 
@@ -380,6 +383,8 @@ static enum MHD_Result start_simulation(request_state *rs)
 
 /* ---- sweeps ---- */
 
+static void complete_async(request_state *rs);
+
 /* Runs on the sweep dispatcher thread when a synchronous sweep finished. */
 static void on_sweep_done(void *ctx, int status, char *body, size_t len)
 {
@@ -388,10 +393,11 @@ static void on_sweep_done(void *ctx, int status, char *body, size_t len)
     rs->resp.content_type = "application/json";
     rs->resp.body = body;
     rs->resp.len = len;
-    struct MHD_Connection *conn = rs->conn;
-    atomic_store_explicit(&rs->done, 1, memory_order_release);
-    if (atomic_fetch_sub_explicit(&rs->gate, 1, memory_order_acq_rel) == 1)
-        MHD_resume_connection(conn); /* rs is MHD's thread's again: not touched after */
+    if (status == 503) {
+        rs->resp_header = "Retry-After";
+        snprintf(rs->resp_header_value, sizeof rs->resp_header_value, "5");
+    }
+    complete_async(rs);
 }
 
 static int prefers_async(struct MHD_Connection *conn)
@@ -403,54 +409,101 @@ static int prefers_async(struct MHD_Connection *conn)
     return 0;
 }
 
-static enum MHD_Result refuse_sweep(request_state *rs, int rc)
+/* On a worker: hands the finished response (rs->resp) back to MHD's thread. */
+static void complete_async(request_state *rs)
 {
-    metrics_count_rejected();
-    if (rc == -EPIPE)
-        return send_error(rs, 503, "shutting_down", "the server is shutting down", "Retry-After", "5");
-    if (rc == -EAGAIN)
-        return send_error(rs, 503, "too_many_sweeps",
-                          "the server runs as many sweeps (or keeps as many jobs) as it may; retry later",
-                          "Retry-After", "2");
-    return send_error(rs, 500, "internal", "cannot start the sweep", NULL, NULL);
+    struct MHD_Connection *conn = rs->conn;
+    atomic_store_explicit(&rs->done, 1, memory_order_release);
+    if (atomic_fetch_sub_explicit(&rs->gate, 1, memory_order_acq_rel) == 1)
+        MHD_resume_connection(conn); /* rs is MHD's thread's again: not touched after */
 }
 
-/* Sweeps up to sweep_sync_points points (without Prefer: respond-async) are
- * answered on this connection; larger ones become jobs (202 + Location). */
-static enum MHD_Result start_sweep(request_state *rs)
+static void set_error_resp(request_state *rs, const api_error *e, const char *retry_after)
 {
+    api_response_free(&rs->resp);
+    if (api_encode_error(e, &rs->resp) != 0)
+        rs->resp.status = 500;
+    if (retry_after) {
+        rs->resp_header = "Retry-After";
+        snprintf(rs->resp_header_value, sizeof rs->resp_header_value, "%s", retry_after);
+    }
+}
+
+/*
+ * On a worker (decoding a sweep validates the base once per axis value:
+ * up to SWEEP_MAX_DECODE_BYTES of work, too much for MHD's thread).  Sweeps
+ * up to sweep_sync_points points (without Prefer: respond-async) go on to
+ * run for this connection; larger ones become jobs answered 202 + Location.
+ */
+static void sweep_start_work(pool_item *item)
+{
+    job *j = (job *)item;
+    request_state *rs = j->rs;
     server *s = rs->srv;
     api_error err;
     sweep sw;
-    rs->decoded = 1;
-    if (sweep_decode(rs->body ? rs->body : "", rs->len, &s->cfg.limits, s->cfg.max_sweep_points, &sw,
-                     &err) != 0)
-        return send_api_error(rs, &err);
+    int rc = sweep_decode(rs->body ? rs->body : "", rs->len, &s->cfg.limits, s->cfg.max_sweep_points, &sw, &err);
     free(rs->body);
     rs->body = NULL;
     rs->cap = 0;
-    if (sw.points > s->cfg.sweep_sync_points || prefers_async(rs->conn)) {
-        char id[SWEEP_JOB_ID_LEN + 1];
-        int rc = sweep_jobs_submit(s->sweeps, &sw, NULL, NULL, id);
-        if (rc != 0) {
-            sweep_free(&sw);
-            return refuse_sweep(rs, rc);
-        }
-        sweep_job_info info;
-        if (sweep_jobs_info(s->sweeps, id, &info) != 0)
-            return send_error(rs, 500, "internal", "the job vanished", NULL, NULL);
-        char location[64];
-        snprintf(location, sizeof location, "/api/v1/jobs/%s", id);
-        outbuf b;
-        outbuf_init(&b, 0);
-        sweep_job_info_write_json(&b, &info);
-        return send_buf(rs, 202, "application/json", &b, MHD_HTTP_HEADER_LOCATION, location);
+    if (rc != 0) {
+        set_error_resp(rs, &err, NULL);
+        complete_async(rs);
+        return;
     }
-    atomic_store(&rs->gate, 2); /* as in start_simulation */
-    int rc = sweep_jobs_submit(s->sweeps, &sw, on_sweep_done, rs, NULL);
+    char id[SWEEP_JOB_ID_LEN + 1];
+    const int async = rs->prefer_async || sw.points > s->cfg.sweep_sync_points;
+    rc = sweep_jobs_submit(s->sweeps, &sw, async ? NULL : on_sweep_done, rs, id);
     if (rc != 0) {
         sweep_free(&sw);
-        return refuse_sweep(rs, rc);
+        metrics_count_rejected();
+        if (rc == -EPIPE)
+            api_error_set(&err, 503, "shutting_down", NULL, "the server is shutting down");
+        else if (rc == -EAGAIN)
+            api_error_set(&err, 503, "too_many_sweeps", NULL,
+                          "the server runs as many sweeps (or keeps as many jobs) as it may; retry later");
+        else
+            api_error_set(&err, 500, "internal", NULL, "cannot start the sweep");
+        set_error_resp(rs, &err, rc == -EPIPE ? "5" : rc == -EAGAIN ? "2" : NULL);
+        complete_async(rs);
+        return;
+    }
+    if (!async)
+        return; /* on_sweep_done completes the request */
+    sweep_job_info info;
+    outbuf b;
+    outbuf_init(&b, 0);
+    if (sweep_jobs_info(s->sweeps, id, &info) == 0)
+        sweep_job_info_write_json(&b, &info);
+    else /* expired already: cannot happen with ttl >= 1 s, but say so */
+        outbuf_printf(&b, "{\"id\":\"%s\"}", id);
+    rs->resp.status = 202;
+    rs->resp.content_type = "application/json";
+    rs->resp.body = outbuf_steal(&b, &rs->resp.len);
+    rs->resp_header = MHD_HTTP_HEADER_LOCATION;
+    snprintf(rs->resp_header_value, sizeof rs->resp_header_value, "/api/v1/jobs/%s", id);
+    complete_async(rs);
+}
+
+static enum MHD_Result start_sweep(request_state *rs)
+{
+    server *s = rs->srv;
+    rs->decoded = 1;
+    if (atomic_load(&s->shutting_down))
+        return send_error(rs, 503, "shutting_down", "the server is shutting down", "Retry-After", "5");
+    rs->prefer_async = prefers_async(rs->conn);
+    rs->jobs[0].item.work = sweep_start_work;
+    rs->jobs[0].rs = rs;
+    rs->jobs[0].index = 0;
+    atomic_store(&rs->gate, 2); /* as in start_simulation */
+    pool_item *item = &rs->jobs[0].item;
+    int rc = pool_submit_batch(s->workers, &item, 1);
+    if (rc != 0) {
+        metrics_count_rejected();
+        return send_error(rs, 503, rc == -EPIPE ? "shutting_down" : "busy",
+                          rc == -EPIPE ? "the server is shutting down"
+                                       : "all workers are busy and the queue is full; retry shortly",
+                          "Retry-After", "1");
     }
     struct MHD_Connection *conn = rs->conn;
     MHD_suspend_connection(conn);
@@ -534,7 +587,8 @@ static enum MHD_Result deliver(request_state *rs)
         return send_error(rs, 500, "internal", "out of memory", NULL, NULL);
     char *body = rs->resp.body;
     rs->resp.body = NULL;
-    return send_owned(rs, rs->resp.status, rs->resp.content_type, body, rs->resp.len, NULL, NULL);
+    return send_owned(rs, rs->resp.status, rs->resp.content_type, body, rs->resp.len, rs->resp_header,
+                      rs->resp_header ? rs->resp_header_value : NULL);
 }
 
 static int content_type_ok(struct MHD_Connection *conn)

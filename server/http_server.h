@@ -10,6 +10,12 @@
  *     The worker that finishes a request's last model encodes the response
  *     into a heap buffer, then resumes the connection as its very last
  *     touch of the request; MHD's thread then queues that buffer.
+ *   - Sweeps (POST /api/v1/sweep): the body is decoded on a worker (it
+ *     validates the base once per axis value, too much for MHD's thread),
+ *     which hands the sweep to server/sweep_jobs.c.  A job is answered 202
+ *     by that worker; a synchronous sweep by the sweep dispatcher thread
+ *     when its last point is in.  Either resumes the connection as above.
+ *     /api/v1/jobs/... is answered on MHD's thread from the job table.
  *   - The caller's thread (main) starts and stops the server.
  *
  * Lock rule: `inflight_lock` guards only the list of suspended requests
@@ -23,8 +29,9 @@
  * passes to MHD (MHD_RESPMEM_MUST_FREE), which frees it.
  *
  * Shutdown (server_stop): readiness turns 503, the listening socket closes,
- * in-flight simulations get `grace_s` to finish, then are cancelled; every
- * suspended connection is resumed by its worker before MHD_stop_daemon.
+ * sweeps are cancelled at once (waiting sweep clients get 503), in-flight
+ * simulations get `grace_s` to finish, then are cancelled; every suspended
+ * connection is resumed by its worker before MHD_stop_daemon.
  */
 #ifndef MECANUM_HTTP_SERVER_H
 #define MECANUM_HTTP_SERVER_H

@@ -253,6 +253,62 @@ static void test_battery(int port, const char *cases_path)
 
 /* ---- overload ---- */
 
+/* Sweeps and jobs: every bad input gets its 4xx and the server keeps serving. */
+static void test_sweep_battery(int port)
+{
+    const char *const json[] = {"Content-Type: application/json", NULL};
+    const char *const async[] = {"Content-Type: application/json", "Prefer: respond-async", NULL};
+#define SB "{\"base\":{\"torques\":{\"type\":\"constant\",\"values\":[0,0,0,0]},\"t_end\":1,\"samples\":11},"
+    static const struct { const char *body; long status; const char *code; } cases[] = {
+        {"", 400, "invalid_json"},
+        {"[]", 422, "invalid_type"},
+        {"{\"base\":1,\"parameters\":[{\"path\":\"/t_end\",\"values\":[1]}]}", 422, "invalid_type"},
+        {SB "\"parameters\":{}}", 422, "invalid_value"},
+        {SB "\"parameters\":[1]}", 422, "invalid_type"},
+        {SB "\"parameters\":[{\"path\":\"\",\"values\":[1]}]}", 422, "invalid_value"},
+        {SB "\"parameters\":[{\"path\":\"/\",\"values\":[1]}]}", 422, "unknown_field"}, /* the member "" */
+        {SB "\"parameters\":[{\"path\":\"/torques/values/~2\",\"values\":[1]}]}", 422, "invalid_value"},
+        {SB "\"parameters\":[{\"path\":\"/torques/values/-\",\"values\":[1]}]}", 422, "invalid_value"},
+        {SB "\"parameters\":[{\"path\":\"/torques/values/99999999999999999999\",\"values\":[1]}]}", 422, "invalid_value"},
+        {SB "\"parameters\":[{\"path\":\"/torques/values/01\",\"values\":[1]}]}", 422, "invalid_value"},
+        {SB "\"parameters\":[{\"path\":\"/torques/type\",\"values\":[1]}]}", 422, "invalid_value"},
+        {SB "\"parameters\":[{\"path\":\"/a/b/c/d/e\",\"values\":[1]}]}", 422, "unknown_field"},
+        {SB "\"parameters\":[{\"path\":\"/t_end\",\"values\":[]}]}", 422, "invalid_value"},
+        {SB "\"parameters\":[{\"path\":\"/t_end\",\"values\":[1e999]}]}", 422, "invalid_value"},
+        {SB "\"parameters\":[{\"path\":\"/t_end\",\"values\":[\"1\"]}]}", 422, "invalid_value"},
+        {SB "\"parameters\":[{\"path\":\"/t_end\",\"from\":1,\"to\":2,\"steps\":1e9}]}", 422, "invalid_value"},
+        {SB "\"parameters\":[{\"path\":\"/t_end\",\"from\":1,\"to\":2,\"steps\":2.5}]}", 422, "invalid_value"},
+        {SB "\"parameters\":[{\"path\":\"/t_end\",\"from\":1,\"to\":-1e999,\"steps\":3}]}", 422, "invalid_value"},
+        {SB "\"parameters\":[{\"path\":\"/t_end\",\"values\":[1],\"steps\":3}]}", 422, "invalid_value"},
+        {SB "\"parameters\":[{\"path\":\"/t_end\",\"values\":[1],\"extra\":3}]}", 422, "unknown_field"},
+        {SB "\"parameters\":[{\"path\":\"/t_end\",\"values\":[1]},{\"path\":\"/samples\",\"values\":[2]},"
+            "{\"path\":\"/robot/m0\",\"values\":[2]}]}", 422, "invalid_value"},
+        {SB "\"parameters\":[{\"path\":\"/t_end\",\"from\":1,\"to\":2,\"steps\":1000},"
+            "{\"path\":\"/samples\",\"from\":2,\"to\":1000,\"steps\":999}]}", 422, "limit_exceeded"},
+        {SB "\"parameters\":[{\"path\":\"/t_end\",\"values\":[4000]}]}", 422, "limit_exceeded"},
+        {SB "\"parameters\":[{\"path\":\"/t_end\",\"values\":[1]}],\"metric\":7}", 422, "invalid_value"},
+        {SB "\"parameters\":[{\"path\":\"/t_end\",\"values\":[1]}],\"grid\":[]}", 422, "unknown_field"},
+    };
+#undef SB
+    for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++)
+        expect(port, "POST", "/api/v1/sweep", cases[i].body, i % 2 ? async : json, cases[i].status,
+               cases[i].code, cases[i].body[0] ? cases[i].body : "(empty sweep)");
+    /* job URLs that do not name a job */
+    static const char *const urls[] = {
+        "/api/v1/jobs/", "/api/v1/jobs/x", "/api/v1/jobs/0123456789ABCDEF0123456789ABCDEF",
+        "/api/v1/jobs/0123456789abcdef0123456789abcdef0", "/api/v1/jobs/0123456789abcdef0123456789abcdef/",
+        "/api/v1/jobs/0123456789abcdef0123456789abcdef/result/x", "/api/v1/jobs/../../etc/passwd",
+        "/api/v1/jobs/%2e%2e/result", "/api/v1/jobs/0123456789abcdef0123456789abcdef",
+    };
+    for (size_t i = 0; i < sizeof urls / sizeof urls[0]; i++) {
+        expect(port, "GET", urls[i], NULL, NULL, 404, "not_found", urls[i]);
+        expect(port, "DELETE", urls[i], NULL, NULL, 404, "not_found", urls[i]);
+    }
+    expect(port, "PUT", "/api/v1/jobs/0123456789abcdef0123456789abcdef", "{}", json, 405, "method_not_allowed", "PUT job");
+    expect(port, "POST", "/api/v1/jobs/0123456789abcdef0123456789abcdef/result", "{}", json, 405,
+           "method_not_allowed", "POST result");
+}
+
 typedef struct load {
     int port;
     double until;
@@ -538,6 +594,7 @@ int main(int argc, char **argv)
     const char *args[] = {"--connection-timeout", "2", "--quiet", NULL};
     CHECK(server_spawn(&s, binary, args) == 0);
     test_battery(s.port, argv[2]);
+    test_sweep_battery(s.port);
     CHECK(server_terminate(&s) == 0);
     test_overload();
     test_slowloris();

@@ -40,6 +40,9 @@ static const char *binary;
 /* ~1 s of solver work per point (a 1 kHz sine caps the step) */
 #define SLOW_BASE "{\"t_end\":20,\"samples\":3,\"torques\":{\"type\":\"sine\",\"amplitude\":[0.1,0.1,0.1,0.1],\"frequency\":[1000,1000,1000,1000]}}"
 #define SLOW_SWEEP "{\"base\":" SLOW_BASE ",\"parameters\":[{\"path\":\"/initial/omega\",\"from\":0,\"to\":1,\"steps\":8}]}"
+/* ~8 s of work in 80 points of ~0.1 s: anything queued waits little */
+#define LONG_SWEEP "{\"base\":{\"t_end\":2,\"samples\":3,\"torques\":{\"type\":\"sine\",\"amplitude\":[0.1,0.1,0.1,0.1]," \
+                   "\"frequency\":[1000,1000,1000,1000]}},\"parameters\":[{\"path\":\"/initial/omega\",\"from\":0,\"to\":1,\"steps\":80}]}"
 
 static const char *const ASYNC[] = {"Prefer: respond-async", "Content-Type: application/json", NULL};
 
@@ -334,15 +337,16 @@ static void test_limits(void)
 {
     test_server s;
     const char *args[] = {"--workers", "1", "--max-jobs", "1", "--max-sweeps", "1", "--job-ttl", "1",
-                          "--job-deadline", "0.5", "--quiet", NULL};
+                          "--job-deadline", "4", "--quiet", NULL};
     CHECK(server_spawn(&s, binary, args) == 0);
     char loc[128], loc2[128];
-    CHECK(start_job(s.port, SLOW_SWEEP, loc, sizeof loc) == 0);
-    /* one sweep at once, one job kept: both kinds refused meanwhile */
+    CHECK(start_job(s.port, LONG_SWEEP, loc, sizeof loc) == 0);
+    /* one sweep at once, one job kept: both kinds refused meanwhile (each
+     * is decoded on the worker, behind at most two ~0.1 s points) */
     const char *const J[] = {"Content-Type: application/json", NULL};
     expect(s.port, "POST", "/api/v1/sweep", DIAG, J, 503, "too_many_sweeps");
     expect(s.port, "POST", "/api/v1/sweep", DIAG, ASYNC, 503, "too_many_sweeps");
-    /* the job's own deadline (0.5 s for ~8 s of work) fails it */
+    /* the job's own deadline (4 s for ~8 s of work) fails it */
     CHECK(wait_status(s.port, loc, "failed") == 0);
     http_reply r;
     CHECK(http_request(s.port, "GET", loc, NULL, NULL, &r) == 0);
