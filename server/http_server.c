@@ -286,6 +286,15 @@ static void inflight_unlink(server *s, request_state *rs)
     pthread_mutex_unlock(&s->inflight_lock);
 }
 
+/* On a worker (or the sweep dispatcher): hands the finished response (rs->resp) back to MHD's thread. */
+static void complete_async(request_state *rs)
+{
+    struct MHD_Connection *conn = rs->conn;
+    atomic_store_explicit(&rs->done, 1, memory_order_release);
+    if (atomic_fetch_sub_explicit(&rs->gate, 1, memory_order_acq_rel) == 1)
+        MHD_resume_connection(conn); /* rs is MHD's thread's again: not touched after */
+}
+
 /* Runs on the worker that completed the request's last model. */
 static void finish_request(request_state *rs)
 {
@@ -306,12 +315,8 @@ static void finish_request(request_state *rs)
             rs->resp.status = 500; /* body stays NULL: MHD thread sends a bare 500 */
     }
     api_results_free(rs->results, API_MAX_MODELS);
-    server *s = rs->srv;
-    struct MHD_Connection *conn = rs->conn;
-    inflight_unlink(s, rs);
-    atomic_store_explicit(&rs->done, 1, memory_order_release);
-    if (atomic_fetch_sub_explicit(&rs->gate, 1, memory_order_acq_rel) == 1)
-        MHD_resume_connection(conn); /* rs is MHD's thread's again: not touched after */
+    inflight_unlink(rs->srv, rs);
+    complete_async(rs);
 }
 
 static void job_work(pool_item *item)
@@ -332,6 +337,37 @@ static int wants_csv(struct MHD_Connection *conn)
         return strcmp(f, "csv") == 0;
     const char *accept = MHD_lookup_connection_value(conn, MHD_HEADER_KIND, MHD_HTTP_HEADER_ACCEPT);
     return accept && strstr(accept, "text/csv") != NULL;
+}
+
+/*
+ * Queues items (all or none) and suspends rs's connection.  Two parties must
+ * be past their step before the connection is resumed: this thread
+ * (suspended it) and whoever completes the request (complete_async, once
+ * the response is ready).  Whoever arrives second resumes, so a fast worker
+ * can never resume a connection that is not suspended yet.  Returns 0, or
+ * the pool's error with nothing queued and the connection not suspended.
+ */
+static int submit_and_suspend(request_state *rs, pool_item **items, size_t n)
+{
+    atomic_store(&rs->gate, 2);
+    int rc = pool_submit_batch(rs->srv->workers, items, n);
+    if (rc != 0)
+        return rc;
+    struct MHD_Connection *conn = rs->conn;
+    MHD_suspend_connection(conn);
+    if (atomic_fetch_sub_explicit(&rs->gate, 1, memory_order_acq_rel) == 1)
+        MHD_resume_connection(conn);
+    return 0;
+}
+
+/* The 503 for a refused submit_and_suspend. */
+static enum MHD_Result refuse_full(request_state *rs, int rc)
+{
+    metrics_count_rejected();
+    return send_error(rs, 503, rc == -EPIPE ? "shutting_down" : "busy",
+                      rc == -EPIPE ? "the server is shutting down"
+                                   : "all workers are busy and the queue is full; retry shortly",
+                      "Retry-After", "1");
 }
 
 static enum MHD_Result start_simulation(request_state *rs)
@@ -359,31 +395,16 @@ static enum MHD_Result start_simulation(request_state *rs)
         items[i] = &rs->jobs[i].item;
     }
     atomic_store(&rs->pending, n);
-    /* Two parties must be past their step before the connection is resumed:
-     * this thread (suspended it) and the worker that finishes (response
-     * ready).  Whoever arrives second resumes, so a fast worker can never
-     * resume a connection that is not suspended yet. */
-    atomic_store(&rs->gate, 2);
     inflight_link(s, rs);
-    int rc = pool_submit_batch(s->workers, items, (size_t)n);
+    int rc = submit_and_suspend(rs, items, (size_t)n);
     if (rc != 0) {
         inflight_unlink(s, rs);
-        metrics_count_rejected();
-        return send_error(rs, 503, rc == -EPIPE ? "shutting_down" : "busy",
-                          rc == -EPIPE ? "the server is shutting down"
-                                       : "all workers are busy and the queue is full; retry shortly",
-                          "Retry-After", "1");
+        return refuse_full(rs, rc);
     }
-    struct MHD_Connection *conn = rs->conn;
-    MHD_suspend_connection(conn);
-    if (atomic_fetch_sub_explicit(&rs->gate, 1, memory_order_acq_rel) == 1)
-        MHD_resume_connection(conn);
     return MHD_YES;
 }
 
 /* ---- sweeps ---- */
-
-static void complete_async(request_state *rs);
 
 /* Runs on the sweep dispatcher thread when a synchronous sweep finished. */
 static void on_sweep_done(void *ctx, int status, char *body, size_t len)
@@ -407,15 +428,6 @@ static int prefers_async(struct MHD_Connection *conn)
         if (strncasecmp(p, "respond-async", 13) == 0)
             return 1;
     return 0;
-}
-
-/* On a worker: hands the finished response (rs->resp) back to MHD's thread. */
-static void complete_async(request_state *rs)
-{
-    struct MHD_Connection *conn = rs->conn;
-    atomic_store_explicit(&rs->done, 1, memory_order_release);
-    if (atomic_fetch_sub_explicit(&rs->gate, 1, memory_order_acq_rel) == 1)
-        MHD_resume_connection(conn); /* rs is MHD's thread's again: not touched after */
 }
 
 static void set_error_resp(request_state *rs, const api_error *e, const char *retry_after)
@@ -495,21 +507,9 @@ static enum MHD_Result start_sweep(request_state *rs)
     rs->jobs[0].item.work = sweep_start_work;
     rs->jobs[0].rs = rs;
     rs->jobs[0].index = 0;
-    atomic_store(&rs->gate, 2); /* as in start_simulation */
     pool_item *item = &rs->jobs[0].item;
-    int rc = pool_submit_batch(s->workers, &item, 1);
-    if (rc != 0) {
-        metrics_count_rejected();
-        return send_error(rs, 503, rc == -EPIPE ? "shutting_down" : "busy",
-                          rc == -EPIPE ? "the server is shutting down"
-                                       : "all workers are busy and the queue is full; retry shortly",
-                          "Retry-After", "1");
-    }
-    struct MHD_Connection *conn = rs->conn;
-    MHD_suspend_connection(conn);
-    if (atomic_fetch_sub_explicit(&rs->gate, 1, memory_order_acq_rel) == 1)
-        MHD_resume_connection(conn);
-    return MHD_YES;
+    int rc = submit_and_suspend(rs, &item, 1);
+    return rc != 0 ? refuse_full(rs, rc) : MHD_YES;
 }
 
 static int is_job_id(const char *p, size_t n)

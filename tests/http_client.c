@@ -1,6 +1,7 @@
 /* http_client.c - see http_client.h. */
 #include "http_client.h"
 
+#include <cjson/cJSON.h>
 #include <curl/curl.h>
 #include <signal.h>
 #include <stdio.h>
@@ -177,4 +178,26 @@ int http_header(const http_reply *r, const char *name, char *value, size_t cap)
             break;
     }
     return -1;
+}
+
+const char *http_error_code(const http_reply *r, char *buf, size_t cap)
+{
+    cJSON *j = cJSON_ParseWithLength(r->body, r->len);
+    cJSON *code = cJSON_GetObjectItem(cJSON_GetObjectItem(j, "error"), "code");
+    snprintf(buf, cap, "%s", cJSON_IsString(code) ? code->valuestring : "(none)");
+    cJSON_Delete(j);
+    return buf;
+}
+
+long http_metric(int port, const char *name)
+{
+    http_reply r;
+    if (http_request(port, "GET", "/metrics", NULL, NULL, &r) != 0)
+        return -1;
+    char key[128];
+    snprintf(key, sizeof key, "\n%s ", name);
+    const char *p = strstr(r.body, key);
+    long v = p ? atol(p + strlen(key)) : -1;
+    http_reply_free(&r);
+    return v;
 }

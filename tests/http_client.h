@@ -38,6 +38,12 @@ int http_request(int port, const char *method, const char *path, const char *bod
 /* POST JSON with Content-Type: application/json. */
 int http_post_json(int port, const char *path, const char *body, http_reply *r);
 void http_reply_free(http_reply *r);
+/* The "error.code" of a JSON error reply, copied into buf; "(none)" if the
+ * body has none.  Returns buf. */
+const char *http_error_code(const http_reply *r, char *buf, size_t cap);
+/* GET /metrics and the value of the sample line "name value"; -1 if absent
+ * or unreachable. */
+long http_metric(int port, const char *name);
 /* Case-insensitive header lookup in r->headers; copies the value. */
 int http_header(const http_reply *r, const char *name, char *value, size_t cap);
 

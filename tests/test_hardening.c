@@ -83,12 +83,8 @@ static void expect(int port, const char *method, const char *path, const char *b
     http_reply r;
     cases_tried++;
     CHECK(http_request(port, method, path, body, headers, &r) == 0);
-    char got[64] = "(none)";
-    cJSON *j = cJSON_ParseWithLength(r.body, r.len);
-    cJSON *c = cJSON_GetObjectItem(cJSON_GetObjectItem(j, "error"), "code");
-    if (cJSON_IsString(c))
-        snprintf(got, sizeof got, "%s", c->valuestring);
-    cJSON_Delete(j);
+    char got[64];
+    http_error_code(&r, got, sizeof got);
     int ok = r.status == status && (!code || strcmp(got, code) == 0);
     if (!ok)
         fprintf(stderr, "%s: got %ld %s, want %ld %s\n", what, r.status, got, status, code ? code : "");

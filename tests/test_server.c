@@ -51,26 +51,17 @@ static cJSON *parse(const http_reply *r)
     return cJSON_ParseWithLength(r->body, r->len);
 }
 
-static const char *error_code(const http_reply *r, char *buf, size_t cap)
-{
-    cJSON *j = parse(r);
-    cJSON *code = cJSON_GetObjectItem(cJSON_GetObjectItem(j, "error"), "code");
-    snprintf(buf, cap, "%s", cJSON_IsString(code) ? code->valuestring : "(none)");
-    cJSON_Delete(j);
-    return buf;
-}
-
 static void expect_error(int port, const char *method, const char *path, const char *body,
                          const char *const *headers, long status, const char *code)
 {
     http_reply r;
     char buf[64];
     CHECK(http_request(port, method, path, body, headers, &r) == 0);
-    if (r.status != status || strcmp(error_code(&r, buf, sizeof buf), code) != 0)
+    if (r.status != status || strcmp(http_error_code(&r, buf, sizeof buf), code) != 0)
         fprintf(stderr, "%s %s: got %ld %s, want %ld %s\n", method, path, r.status,
-                error_code(&r, buf, sizeof buf), status, code);
+                http_error_code(&r, buf, sizeof buf), status, code);
     CHECK(r.status == status);
-    CHECK(strcmp(error_code(&r, buf, sizeof buf), code) == 0);
+    CHECK(strcmp(http_error_code(&r, buf, sizeof buf), code) == 0);
     http_reply_free(&r);
 }
 
@@ -383,7 +374,7 @@ static void test_deadline(void)
     http_reply r;
     CHECK(http_post_json(s.port, "/api/v1/simulate", VERY_SLOW, &r) == 0);
     char buf[64];
-    CHECK(r.status == 504 && strcmp(error_code(&r, buf, sizeof buf), "deadline_exceeded") == 0);
+    CHECK(r.status == 504 && strcmp(http_error_code(&r, buf, sizeof buf), "deadline_exceeded") == 0);
     /* promptly: long before the ~20 s the run would take (a hang detector) */
     CHECK(r.seconds < 10.0);
     http_reply_free(&r);
@@ -434,15 +425,8 @@ static void test_cors_and_help(void)
 static int wait_in_flight(int port, int jobs)
 {
     for (int i = 0; i < 1000; i++) {
-        http_reply r;
-        if (http_request(port, "GET", "/metrics", NULL, NULL, &r) == 0) {
-            static const char qk[] = "\nmecanum_queue_depth ", bk[] = "\nmecanum_workers_busy ";
-            const char *q = strstr(r.body, qk), *b = strstr(r.body, bk);
-            int n = (q ? atoi(q + strlen(qk)) : 0) + (b ? atoi(b + strlen(bk)) : 0);
-            http_reply_free(&r);
-            if (n >= jobs)
-                return 0;
-        }
+        if (http_metric(port, "mecanum_queue_depth") + http_metric(port, "mecanum_workers_busy") >= jobs)
+            return 0;
         usleep(10000);
     }
     return -1;

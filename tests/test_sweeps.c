@@ -63,24 +63,16 @@ static const char *str(const cJSON *o, const char *k)
     return cJSON_IsString(v) ? v->valuestring : "";
 }
 
-static const char *err_code(const http_reply *r, char *buf, size_t cap)
-{
-    cJSON *j = parse(r);
-    snprintf(buf, cap, "%s", str(cJSON_GetObjectItem(j, "error"), "code"));
-    cJSON_Delete(j);
-    return buf;
-}
-
 static void expect(int port, const char *method, const char *path, const char *body,
                    const char *const *headers, long status, const char *code)
 {
     http_reply r;
     char buf[64];
     CHECK(http_request(port, method, path, body, headers, &r) == 0);
-    if (r.status != status || (code && strcmp(err_code(&r, buf, sizeof buf), code) != 0))
+    if (r.status != status || (code && strcmp(http_error_code(&r, buf, sizeof buf), code) != 0))
         fprintf(stderr, "%s %s: got %ld %s\n", method, path, r.status, r.body);
     CHECK(r.status == status);
-    CHECK(!code || strcmp(err_code(&r, buf, sizeof buf), code) == 0);
+    CHECK(!code || strcmp(http_error_code(&r, buf, sizeof buf), code) == 0);
     http_reply_free(&r);
 }
 
@@ -126,19 +118,6 @@ static int wait_status(int port, const char *loc, const char *want)
         usleep(10000);
     }
     return -1;
-}
-
-static long metric(int port, const char *name)
-{
-    http_reply r;
-    if (http_request(port, "GET", "/metrics", NULL, NULL, &r) != 0)
-        return -1;
-    char key[96];
-    snprintf(key, sizeof key, "\n%s ", name);
-    const char *p = strstr(r.body, key);
-    long v = p ? atol(p + strlen(key)) : -1;
-    http_reply_free(&r);
-    return v;
 }
 
 static double final_divergence_by_compare(int port, double m0, double m3)
@@ -296,7 +275,7 @@ static void test_fairness_and_cancel(int port)
     http_reply_free(&dr);
     int idle = 0;
     for (int i = 0; i < 1000 && !idle; i++) {
-        idle = metric(port, "mecanum_sweeps_active") == 0 && metric(port, "mecanum_workers_busy") == 0;
+        idle = http_metric(port, "mecanum_sweeps_active") == 0 && http_metric(port, "mecanum_workers_busy") == 0;
         if (!idle)
             usleep(10000);
     }
@@ -387,7 +366,7 @@ static void *post_slow_sync(void *arg)
     http_reply r;
     if (http_post_json(b->port, "/api/v1/sweep", SLOW_SWEEP, &r) == 0) {
         b->status = r.status;
-        err_code(&r, b->code, sizeof b->code);
+        http_error_code(&r, b->code, sizeof b->code);
         http_reply_free(&r);
     }
     return NULL;
@@ -405,7 +384,7 @@ static void test_shutdown(void)
     pthread_create(&t, NULL, post_slow_sync, &b);
     int both = 0;
     for (int i = 0; i < 1000 && !both; i++) {
-        both = metric(s.port, "mecanum_sweeps_active") == 2;
+        both = http_metric(s.port, "mecanum_sweeps_active") == 2;
         if (!both)
             usleep(10000);
     }
