@@ -330,5 +330,26 @@ test('a map can be cancelled, and a bad range is refused at its field', async ()
   await page.waitForFunction(() => /^Cancelled/.test(document.getElementById('map-status').textContent));
   assert.ok(await page.$eval('#map-progress', (p) => p.value) < 1);
   assert.equal(await page.isEnabled('#map-run'), true);
+
+  // one parameter: a line, and (79) picks one value of it. Figure 4's
+  // torques (0.05, M2, -0.05, 0.2): M1 + M3 = M2 + M4 at M2 = -0.2
+  await page.uncheck('#map-use-1');
+  assert.equal(await page.isEnabled('#map-steps-1'), false);
+  await page.selectOption('#map-path-0', '/torques/values/1');
+  await page.fill('#map-from-0', '-0.3');
+  await page.fill('#map-to-0', '0.1');
+  await page.fill('#map-steps-0', '9');
+  await page.click('#map-run');
+  await page.waitForFunction(() => /^Done/.test(document.getElementById('map-status').textContent), null, { timeout: 60000 });
+  const m = await page.evaluate(() => ({ axes: window.mecanumApp.map.result.axes, grid: window.mecanumApp.map.result.grid,
+    lines: window.mecanumApp.map.lines }));
+  assert.equal(m.axes.length, 1);
+  const at = m.axes[0].findIndex((v) => Math.abs(v + 0.2) < 1e-12);
+  assert.ok(at >= 0, `M2 = -0.2 is on the axis: ${m.axes[0]}`);
+  m.grid.forEach((row, i) => (i === at ? assert.ok(row[0] < 1e-6, `zero at M2 = -0.2: ${row[0]}`)
+    : assert.ok(row[0] > 1e-4, `not zero at M2 = ${m.axes[0][i]}: ${row[0]}`)));
+  const l79 = m.lines.find((l) => l.name.startsWith('(79)'));
+  assert.ok(l79 && Math.abs(l79.x[0] + 0.2) < 1e-12 && l79.x[0] === l79.x[1], `vertical line at -0.2: ${JSON.stringify(m.lines)}`);
+  assert.equal((await plotLines(page, 'plot-map')).traces, 2, 'the divergence line and the condition');
   await context.close();
 });
