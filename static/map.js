@@ -222,6 +222,7 @@ async function runMap() {
   const seconds = (performance.now() - t0) / 1000;
   mapState.result = { base, form, axes: form.params.length > 1 ? [xs, axis1] : [xs], grid, seconds };
   drawMap(mapState.result);
+  $('map-csv').disabled = false;
   mapStatus(`Done: ${n0 * n1} points in ${seconds.toFixed(1)} s (${chunks.length} requests).`);
 }
 
@@ -389,6 +390,18 @@ function drawMap(res) {
   }
 }
 
+// One row per cell: the swept values, then the metric.
+function mapCsv(res) {
+  const { form, axes, grid } = res;
+  const head = [...form.params.map((p) => p.path), `${form.model}_${form.metric}`];
+  const lines = [head.join(',')];
+  axes[0].forEach((x, i) => {
+    if (axes.length > 1) axes[1].forEach((y, j) => lines.push(`${x},${y},${grid[i][j]}`));
+    else lines.push(`${x},${grid[i][0]}`);
+  });
+  return `${lines.join('\n')}\n`;
+}
+
 // The scenario of one cell, in the comparison view.
 function openCell(x, y) {
   const res = mapState.result;
@@ -412,6 +425,9 @@ function initMap() {
   $('map-cancel').addEventListener('click', () => { if (mapState.running) mapState.running.abort(); });
   $('map-use-1').addEventListener('change', (e) => {
     document.querySelectorAll('#map-param-1 select, #map-param-1 .grid3 input').forEach((el) => { el.disabled = !e.target.checked; });
+  });
+  $('map-csv').addEventListener('click', () => {
+    if (mapState.result) download('divergence-map.csv', new Blob([mapCsv(mapState.result)], { type: 'text/csv' }));
   });
   $('map-log').addEventListener('change', () => { if (mapState.result) drawMap(mapState.result); });
   refreshParameterLists();

@@ -293,6 +293,11 @@ test('the divergence map runs in parallel parts, draws the coincidence line, and
   assert.ok(await page.$('#plot-map .heatmaplayer image, #plot-map .hm image'), 'heatmap drawn');
   assert.ok((await plotLines(page, 'plot-map')).extent > 200, 'the line spans the map');
   await page.locator('#map-view').screenshot({ path: join(ARTIFACTS, 'divergence-map.png') });
+  const [dl] = await Promise.all([page.waitForEvent('download'), page.click('#map-csv')]);
+  const csv = readFileSync(await dl.path(), 'utf8').trim().split('\n');
+  assert.equal(csv[0], '/torques/values/1,/torques/values/2,approximate_final_position');
+  assert.equal(csv.length, 1 + 81);
+  assert.equal(Number(csv[1 + 6 * 9 + 2].split(',')[2]), m.grid[6][2], 'cell (6, 2) in the CSV');
 
   // click the cell M2 = axes[0][6], M3 = axes[1][2]
   const [x, y] = [m.axes[0][6], m.axes[1][2]];
