@@ -591,6 +591,7 @@ async function init() {
     b.addEventListener('click', () => selectPreset(p, b));
     $('presets').appendChild(b);
   }
+  if (window.mecanumMapFromUrl && await window.mecanumMapFromUrl()) return; // a shared map (map.js)
   const m = /#scenario=([A-Za-z0-9_-]+)/.exec(location.hash);
   if (m) {
     try {

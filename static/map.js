@@ -219,10 +219,12 @@ async function runMap() {
     mapStatus(`Cancelled after ${done} of ${chunks.length} requests.`);
     return;
   }
+  history.replaceState(null, '', `#map=${encodeScenario({ base, parameters: form.params, metric: form.metric, model: form.model })}`);
   const seconds = (performance.now() - t0) / 1000;
   mapState.result = { base, form, axes: form.params.length > 1 ? [xs, axis1] : [xs], grid, seconds };
   drawMap(mapState.result);
   $('map-csv').disabled = false;
+  $('map-link').disabled = false;
   mapStatus(`Done: ${n0 * n1} points in ${seconds.toFixed(1)} s (${chunks.length} requests).`);
 }
 
@@ -418,6 +420,35 @@ function openCell(x, y) {
   runScenario();
 }
 
+// A shared map link (#map=...): the base into the form, the sweep into the
+// map form, then run it.  Called by app.js's init instead of the first preset.
+window.mecanumMapFromUrl = async function mapFromUrl() {
+  const m = /#map=([A-Za-z0-9_-]+)/.exec(location.hash);
+  if (!m) return false;
+  let spec;
+  try {
+    spec = decodeScenario(m[1]);
+  } catch (e) {
+    mapStatus(`The link's map could not be read: ${e.message}`, 'error');
+    showView('map');
+    return true;
+  }
+  fillForm(spec.base);
+  showView('map');
+  (spec.parameters || []).slice(0, 2).forEach((p, a) => {
+    $(`map-path-${a}`).value = p.path;
+    $(`map-from-${a}`).value = p.from;
+    $(`map-to-${a}`).value = p.to;
+    $(`map-steps-${a}`).value = p.steps;
+  });
+  $('map-use-1').checked = (spec.parameters || []).length > 1;
+  $('map-use-1').dispatchEvent(new Event('change'));
+  if (spec.metric) $('map-metric').value = spec.metric;
+  if (spec.model) $('map-model').value = spec.model;
+  await runMap();
+  return true;
+};
+
 function initMap() {
   $('tab-compare').addEventListener('click', () => showView('compare'));
   $('tab-map').addEventListener('click', () => showView('map'));
@@ -428,6 +459,14 @@ function initMap() {
   });
   $('map-csv').addEventListener('click', () => {
     if (mapState.result) download('divergence-map.csv', new Blob([mapCsv(mapState.result)], { type: 'text/csv' }));
+  });
+  $('map-link').addEventListener('click', async () => {
+    try {
+      await navigator.clipboard.writeText(location.href);
+      mapStatus('Link copied: it reproduces this map.');
+    } catch {
+      mapStatus(`Copy this link: ${location.href}`);
+    }
   });
   $('map-log').addEventListener('change', () => { if (mapState.result) drawMap(mapState.result); });
   refreshParameterLists();

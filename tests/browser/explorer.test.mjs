@@ -299,6 +299,16 @@ test('the divergence map runs in parallel parts, draws the coincidence line, and
   assert.equal(csv.length, 1 + 81);
   assert.equal(Number(csv[1 + 6 * 9 + 2].split(',')[2]), m.grid[6][2], 'cell (6, 2) in the CSV');
 
+  // the map is in the URL: a new page reproduces it
+  assert.match(page.url(), /#map=/);
+  const shared = await context.newPage();
+  await shared.goto(page.url());
+  await shared.waitForFunction(() => /^Done/.test(document.getElementById('map-status').textContent), null, { timeout: 60000 });
+  assert.equal(await shared.isVisible('#map-view'), true);
+  assert.deepEqual(await shared.evaluate(() => window.mecanumApp.map.result.grid), m.grid);
+  assert.equal(await shared.inputValue('[data-field="torques.values[3]"]'), '0.1');
+  await shared.close();
+
   // click the cell M2 = axes[0][6], M3 = axes[1][2]
   const [x, y] = [m.axes[0][6], m.axes[1][2]];
   const pos = await page.evaluate(([cx, cy]) => {
