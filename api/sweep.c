@@ -90,6 +90,15 @@ static int param_fail(api_error *err, int i, const char *code, const char *msg)
     return -EINVAL;
 }
 
+/* v to 15 significant digits: -0.06, not -0.060000000000000005, on a grid
+ * from -0.1 to 0.1 (the page rounds its axes the same way). */
+static double round15(double v)
+{
+    char buf[32];
+    snprintf(buf, sizeof buf, "%.15g", v);
+    return strtod(buf, NULL);
+}
+
 static int decode_axis(const cJSON *p, int i, const api_limits *lim, sweep *s, api_error *err)
 {
     (void)lim;
@@ -134,8 +143,8 @@ static int decode_axis(const cJSON *p, int i, const api_limits *lim, sweep *s, a
         return -ENOMEM;
     for (size_t k = 0; k < s->n[i]; k++)
         s->axis[i][k] = k + 1 == s->n[i] ? to->valuedouble
-                                         : from->valuedouble + (to->valuedouble - from->valuedouble) *
-                                                                   (double)k / (double)(s->n[i] - 1);
+                                         : round15(from->valuedouble + (to->valuedouble - from->valuedouble) *
+                                                                           (double)k / (double)(s->n[i] - 1));
     return 0;
 }
 

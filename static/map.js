@@ -121,10 +121,12 @@ async function postSweep(body, signal) {
   }
 }
 
-// The first axis as the server will compute it (sweep_decode's formula).
+// The first axis as the server would compute it (sweep_decode's formula,
+// rounded to 15 significant digits: -0.06, not -0.060000000000000005).
 function axisValues(p) {
   const v = [];
-  for (let k = 0; k < p.steps; k++) v.push(k + 1 === p.steps ? p.to : p.from + ((p.to - p.from) * k) / (p.steps - 1));
+  for (let k = 0; k < p.steps; k++)
+    v.push(k + 1 === p.steps ? p.to : Number((p.from + ((p.to - p.from) * k) / (p.steps - 1)).toPrecision(15)));
   return v;
 }
 

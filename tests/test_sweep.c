@@ -98,6 +98,14 @@ int main(void)
     CHECK(off > 1e-4);  /* and clearly not zero off the line */
     sweep_free(&s);
 
+    /* from/to/steps axes are the decimal values a student typed, not
+     * -0.060000000000000005: rounded to 15 significant digits */
+    CHECK(decode("{\"base\":{\"torques\":{\"type\":\"constant\",\"values\":[0,0,0,0]},\"t_end\":1},"
+                 "\"parameters\":[{\"path\":\"/torques/values/1\",\"from\":-0.1,\"to\":0.1,\"steps\":11}]}",
+                 &s, &err) == 0);
+    CHECK(s.axis[0][2] == -0.06 && s.axis[0][3] == -0.04 && s.axis[0][5] == 0 && s.axis[0][8] == 0.06);
+    sweep_free(&s);
+
     /* refusals */
     CHECK(decode("{\"base\":{\"torques\":{\"type\":\"constant\",\"values\":[0,0,0,0]},\"t_end\":1},"
                  "\"parameters\":[{\"path\":\"/torques/type\",\"values\":[1]}]}", &s, &err) == -22);
