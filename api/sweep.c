@@ -99,9 +99,8 @@ static double round15(double v)
     return strtod(buf, NULL);
 }
 
-static int decode_axis(const cJSON *p, int i, const api_limits *lim, sweep *s, api_error *err)
+static int decode_axis(const cJSON *p, int i, sweep *s, api_error *err)
 {
-    (void)lim;
     if (!cJSON_IsObject(p))
         return param_fail(err, i, "invalid_type", "each parameter must be an object");
     for (const cJSON *c = p->child; c; c = c->next)
@@ -267,7 +266,7 @@ int sweep_decode(const char *body, size_t len, const api_limits *lim, size_t max
     out->nparams = np;
     out->n[1] = 1;
     for (int i = 0; i < np; i++)
-        if ((rc = decode_axis(cJSON_GetArrayItem(params, i), i, lim, out, err)) != 0)
+        if ((rc = decode_axis(cJSON_GetArrayItem(params, i), i, out, err)) != 0)
             goto cleanup;
     out->points = out->n[0] * out->n[1];
     if (out->points > max_points) {

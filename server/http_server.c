@@ -17,6 +17,7 @@
 #include "../api/catalog.h"
 #include "../api/handler.h"
 #include "../api/response.h"
+#include "clock.h"
 #include "metrics.h"
 #include "openapi_doc.h"
 #include "pool.h"
@@ -80,13 +81,6 @@ typedef struct request_state {
     char resp_header_value[64];
     struct request_state *next, *prev; /* inflight list */
 } request_state;
-
-static double now_s(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
 
 /* ---- responses ---- */
 
@@ -154,25 +148,34 @@ static enum MHD_Result send_api_error(request_state *rs, const api_error *e)
 
 /* ---- routing ---- */
 
+typedef enum route_kind {
+    ROUTE_GET,     /* GET/HEAD, answered at once */
+    ROUTE_POST,    /* POST with a JSON body */
+    ROUTE_SUBTREE, /* path is a prefix ending in '/'; the handler checks methods */
+} route_kind;
+
 typedef struct route {
     const char *path;
     metrics_endpoint ep;
-    int post; /* 1: POST with a body; 0: GET/HEAD */
+    route_kind kind;
 } route;
 
 static const route routes[] = {
-    {"/api/v1/simulate", EP_SIMULATE, 1}, {"/api/v1/compare", EP_COMPARE, 1},
-    {"/api/v1/sweep", EP_SWEEP, 1},       {"/api/v1/limits", EP_LIMITS, 0},
-    {"/api/v1/models", EP_MODELS, 0},     {"/api/v1/presets", EP_PRESETS, 0},
-    {"/api/v1/openapi.json", EP_OPENAPI, 0}, {"/healthz", EP_HEALTHZ, 0},
-    {"/readyz", EP_READYZ, 0},            {"/metrics", EP_METRICS, 0},
+    {"/api/v1/simulate", EP_SIMULATE, ROUTE_POST}, {"/api/v1/compare", EP_COMPARE, ROUTE_POST},
+    {"/api/v1/sweep", EP_SWEEP, ROUTE_POST},       {"/api/v1/jobs/", EP_JOBS, ROUTE_SUBTREE},
+    {"/api/v1/limits", EP_LIMITS, ROUTE_GET},      {"/api/v1/models", EP_MODELS, ROUTE_GET},
+    {"/api/v1/presets", EP_PRESETS, ROUTE_GET},    {"/api/v1/openapi.json", EP_OPENAPI, ROUTE_GET},
+    {"/healthz", EP_HEALTHZ, ROUTE_GET},           {"/readyz", EP_READYZ, ROUTE_GET},
+    {"/metrics", EP_METRICS, ROUTE_GET},
 };
 
 static const route *find_route(const char *url)
 {
-    for (size_t i = 0; i < sizeof routes / sizeof routes[0]; i++)
-        if (strcmp(url, routes[i].path) == 0)
-            return &routes[i];
+    for (size_t i = 0; i < sizeof routes / sizeof routes[0]; i++) {
+        const route *r = &routes[i];
+        if (r->kind == ROUTE_SUBTREE ? strncmp(url, r->path, strlen(r->path)) == 0 : strcmp(url, r->path) == 0)
+            return r;
+    }
     return NULL;
 }
 
@@ -522,11 +525,11 @@ static int is_job_id(const char *p, size_t n)
     return 1;
 }
 
-/* GET|DELETE /api/v1/jobs/{id}, GET /api/v1/jobs/{id}/result */
-static enum MHD_Result serve_job(request_state *rs, const char *url, const char *method)
+/* GET|DELETE /api/v1/jobs/{id}, GET /api/v1/jobs/{id}/result; `id` is the
+ * URL after the route's prefix. */
+static enum MHD_Result serve_job(request_state *rs, const char *id, const char *method)
 {
     server *s = rs->srv;
-    const char *id = url + strlen("/api/v1/jobs/");
     size_t n = strcspn(id, "/");
     const char *rest = id + n;
     const int result = strcmp(rest, "/result") == 0;
@@ -541,8 +544,6 @@ static enum MHD_Result serve_job(request_state *rs, const char *url, const char 
                           result ? "a job's result takes GET or HEAD" : "a job takes GET, HEAD or DELETE",
                           MHD_HTTP_HEADER_ALLOW, result ? "GET, HEAD" : "GET, HEAD, DELETE");
     sweep_job_info info;
-    outbuf b;
-    outbuf_init(&b, 0);
     if (result) {
         char *body;
         size_t len;
@@ -566,17 +567,10 @@ static enum MHD_Result serve_job(request_state *rs, const char *url, const char 
     int rc = del ? sweep_jobs_cancel(s->sweeps, key, &info) : sweep_jobs_info(s->sweeps, key, &info);
     if (rc == -ENOENT)
         return send_error(rs, 404, "not_found", "no such job (unknown, expired or deleted)", NULL, NULL);
-    if (rc == 1) { /* a finished job, now forgotten */
-        struct MHD_Response *r = MHD_create_response_from_buffer(0, NULL, MHD_RESPMEM_PERSISTENT);
-        if (!r)
-            return MHD_NO;
-        add_common_headers(s, r, "application/json");
-        MHD_add_response_header(r, MHD_HTTP_HEADER_CACHE_CONTROL, "no-store");
-        rs->status = 204;
-        enum MHD_Result ret = MHD_queue_response(rs->conn, MHD_HTTP_NO_CONTENT, r);
-        MHD_destroy_response(r);
-        return ret;
-    }
+    if (rc == 1) /* a finished job, now forgotten */
+        return send_owned(rs, 204, "application/json", NULL, 0, NULL, NULL);
+    outbuf b;
+    outbuf_init(&b, 0);
     sweep_job_info_write_json(&b, &info);
     return send_buf(rs, 200, "application/json", &b, NULL, NULL);
 }
@@ -616,17 +610,14 @@ static enum MHD_Result on_request(void *cls, struct MHD_Connection *conn, const 
         atomic_fetch_add(&s->active, 1);
         rs->srv = s;
         rs->conn = conn;
-        rs->t0 = now_s();
+        rs->t0 = clock_mono_s();
         snprintf(rs->method, sizeof rs->method, "%s", method);
         snprintf(rs->path, sizeof rs->path, "%s", url);
         *con_cls = rs;
 
         const route *rt = find_route(url);
-        const int is_job = strncmp(url, "/api/v1/jobs/", 13) == 0;
-        rs->ep = rt ? rt->ep : is_job ? EP_JOBS : (strncmp(url, "/api/", 5) == 0 ? EP_OTHER : EP_STATIC);
+        rs->ep = rt ? rt->ep : (strncmp(url, "/api/", 5) == 0 ? EP_OTHER : EP_STATIC);
         if (s->cfg.cors_origin[0] && strcmp(method, MHD_HTTP_METHOD_OPTIONS) == 0) {
-            outbuf b;
-            outbuf_init(&b, 0);
             rs->status = 204;
             struct MHD_Response *r = MHD_create_response_from_buffer(0, NULL, MHD_RESPMEM_PERSISTENT);
             if (!r)
@@ -640,8 +631,6 @@ static enum MHD_Result on_request(void *cls, struct MHD_Connection *conn, const 
             MHD_destroy_response(r);
             return ret;
         }
-        if (is_job)
-            return serve_job(rs, url, method);
         if (!rt) {
             if (rs->ep == EP_OTHER)
                 return send_error(rs, 404, "not_found", "no such endpoint", NULL, NULL);
@@ -650,7 +639,9 @@ static enum MHD_Result on_request(void *cls, struct MHD_Connection *conn, const 
                                   MHD_HTTP_HEADER_ALLOW, "GET, HEAD");
             return serve_static(rs, url);
         }
-        if (!rt->post) {
+        if (rt->kind == ROUTE_SUBTREE)
+            return serve_job(rs, url + strlen(rt->path), method);
+        if (rt->kind == ROUTE_GET) {
             if (!is_get(method))
                 return send_error(rs, 405, "method_not_allowed", "this endpoint takes GET or HEAD",
                                   MHD_HTTP_HEADER_ALLOW, "GET, HEAD");
@@ -724,7 +715,7 @@ static void on_completed(void *cls, struct MHD_Connection *conn, void **con_cls,
     metrics_count_request(rs->ep, rs->status);
     if (!s->cfg.quiet)
         fprintf(stderr, "%s %s %d %zu %.1fms\n", rs->method, rs->path, rs->status, rs->bytes,
-                (now_s() - rs->t0) * 1e3);
+                (clock_mono_s() - rs->t0) * 1e3);
     api_response_free(&rs->resp);
     api_request_free(&rs->req);
     api_results_free(rs->results, API_MAX_MODELS);

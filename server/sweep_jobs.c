@@ -12,6 +12,9 @@
 #include <sys/random.h>
 #include <time.h>
 
+#include "../api/handler.h"
+#include "clock.h"
+
 /* How long the dispatcher waits before retrying a pool whose queue was full. */
 #define RETRY_NS 5000000L
 
@@ -21,7 +24,6 @@ typedef struct sweep_job {
     char id[SWEEP_JOB_ID_LEN + 1];
     sweep sw;
     atomic_int cancel;     /* every point's solver watches it */
-    int async;
     sweep_job_status status;
     int finishing;         /* the dispatcher is encoding it (no lock held) */
     cancel_reason reason;
@@ -31,7 +33,7 @@ typedef struct sweep_job {
     double created, finished, deadline, expires;
     char *result;          /* async, SWEEP_DONE: the encoded grid */
     size_t result_len;
-    sweep_done_fn done_fn;
+    sweep_done_fn done_fn; /* NULL: an asynchronous job */
     void *ctx;
     struct sweep_job *next_job;
 } sweep_job;
@@ -55,21 +57,12 @@ struct sweep_jobs {
     unsigned long long serial; /* dispatch counter, for ties in fair sharing */
     unsigned long long events; /* bumped with every wake signal: none is lost
                                 * while the dispatcher has the lock released */
-    int stopping, stopped;
+    int stopping;
 };
 
-static const char *const status_names[] = {"queued", "running", "done", "failed", "cancelled"};
-
-const char *sweep_job_status_name(sweep_job_status s)
+static int is_async(const sweep_job *j)
 {
-    return (unsigned)s <= SWEEP_CANCELLED ? status_names[s] : "unknown";
-}
-
-static double now_s(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+    return j->done_fn == NULL;
 }
 
 static int is_unfinished(const sweep_job *j)
@@ -178,14 +171,6 @@ static int dispatch(sweep_jobs *m)
     return 0;
 }
 
-static void error_body(const api_error *e, char **body, size_t *len)
-{
-    outbuf b;
-    outbuf_init(&b, 0);
-    api_error_write_json(&b, e);
-    *body = outbuf_steal(&b, len);
-}
-
 /* Without the lock; j is marked finishing, so nobody else touches it. */
 static int encode_finished(sweep_job *j, char **body, size_t *len)
 {
@@ -212,9 +197,13 @@ static int encode_finished(sweep_job *j, char **body, size_t *len)
     case BY_USER:
     default: api_error_set(&e, 409, "cancelled", NULL, "the sweep was cancelled"); break;
     }
-    if (j->async && j->reason != BY_ERROR && j->reason != BY_DEADLINE)
-        return e.status; /* the job's status says it all; no body kept */
-    error_body(&e, body, len);
+    if (is_async(j))
+        return e.status; /* its status (and j->err) say it all; only a grid is kept */
+    api_response r = {0};
+    if (api_encode_error(&e, &r) == 0) {
+        *body = r.body;
+        *len = r.len;
+    }
     return e.status;
 }
 
@@ -236,12 +225,12 @@ static void finish_ready(sweep_jobs *m)
             int status = encode_finished(j, &body, &len);
             pthread_mutex_lock(&m->lock);
             j->finishing = 0;
-            j->finished = now_s();
+            j->finished = clock_mono_s();
             j->status = j->reason == NOT_CANCELLED ? SWEEP_DONE
                         : j->reason == BY_ERROR || j->reason == BY_DEADLINE ? SWEEP_FAILED
                                                                             : SWEEP_CANCELLED;
             m->active--;
-            if (j->async) {
+            if (is_async(j)) {
                 j->result = body;
                 j->result_len = len;
                 j->expires = j->finished + m->cfg.ttl_s;
@@ -273,12 +262,12 @@ static double enforce_times(sweep_jobs *m, double now)
             if (now >= j->deadline) {
                 api_error_set(&j->err, 504, "deadline_exceeded", NULL,
                               "the sweep ran longer than its limit of %g s",
-                              j->async ? m->cfg.async_deadline_s : m->cfg.sync_deadline_s);
+                              is_async(j) ? m->cfg.async_deadline_s : m->cfg.sync_deadline_s);
                 cancel_job(m, j, BY_DEADLINE);
             } else {
                 next = fmin(next, j->deadline);
             }
-        } else if (!is_unfinished(j) && !j->finishing) {
+        } else if (!is_unfinished(j)) {
             if (now >= j->expires) {
                 *pp = j->next_job;
                 m->kept--;
@@ -298,7 +287,7 @@ static void *dispatcher_main(void *arg)
     pthread_mutex_lock(&m->lock);
     for (;;) {
         const unsigned long long seen = m->events;
-        double next = enforce_times(m, now_s());
+        double next = enforce_times(m, clock_mono_s());
         int blocked = dispatch(m);
         finish_ready(m);
         if (m->stopping && m->active == 0)
@@ -307,13 +296,12 @@ static void *dispatcher_main(void *arg)
             continue; /* something happened while the lock was released */
         struct timespec ts;
         clock_gettime(CLOCK_MONOTONIC, &ts);
-        long long ns = blocked ? RETRY_NS : (long long)(fmax(0.001, next - now_s()) * 1e9);
+        long long ns = blocked ? RETRY_NS : (long long)(fmax(0.001, next - clock_mono_s()) * 1e9);
         ns += ts.tv_nsec;
         ts.tv_sec += (time_t)(ns / 1000000000LL);
         ts.tv_nsec = (long)(ns % 1000000000LL);
         pthread_cond_timedwait(&m->wake, &m->lock, &ts);
     }
-    m->stopped = 1;
     pthread_mutex_unlock(&m->lock);
     return NULL;
 }
@@ -363,30 +351,29 @@ int sweep_jobs_submit(sweep_jobs *m, sweep *s, sweep_done_fn done, void *ctx, ch
     sweep_job *j = calloc(1, sizeof *j);
     if (!j)
         return -ENOMEM;
-    if (make_id(j->id) != 0) {
+    j->done_fn = done;
+    j->ctx = ctx;
+    if (is_async(j) && make_id(j->id) != 0) {
         free(j);
         return -EIO;
     }
-    j->async = done == NULL;
-    j->done_fn = done;
-    j->ctx = ctx;
     j->points = s->points;
-    j->created = now_s();
+    j->created = clock_mono_s();
     pthread_mutex_lock(&m->lock);
     int rc = 0;
     if (m->stopping)
         rc = -EPIPE;
-    else if (m->active >= m->cfg.max_active || (j->async && m->kept >= m->cfg.max_kept))
+    else if (m->active >= m->cfg.max_active || (is_async(j) && m->kept >= m->cfg.max_kept))
         rc = -EAGAIN;
     if (rc == 0) {
         j->sw = *s;
         memset(s, 0, sizeof *s);
         j->sw.cancel = &j->cancel;
-        j->deadline = j->created + (j->async ? m->cfg.async_deadline_s : m->cfg.sync_deadline_s);
+        j->deadline = j->created + (is_async(j) ? m->cfg.async_deadline_s : m->cfg.sync_deadline_s);
         j->next_job = m->jobs;
         m->jobs = j;
         m->active++;
-        if (j->async) {
+        if (is_async(j)) {
             m->kept++;
             memcpy(id, j->id, sizeof j->id);
         }
@@ -403,15 +390,14 @@ int sweep_jobs_submit(sweep_jobs *m, sweep *s, sweep_done_fn done, void *ctx, ch
 static sweep_job *find(sweep_jobs *m, const char *id)
 {
     for (sweep_job *j = m->jobs; j; j = j->next_job)
-        if (j->async && strcmp(j->id, id) == 0)
+        if (is_async(j) && strcmp(j->id, id) == 0)
             return j;
     return NULL;
 }
 
 /* Under the lock. */
-static void fill_info(const sweep_jobs *m, const sweep_job *j, sweep_job_info *info)
+static void fill_info(const sweep_job *j, sweep_job_info *info)
 {
-    (void)m;
     memset(info, 0, sizeof *info);
     memcpy(info->id, j->id, sizeof j->id);
     info->status = j->status;
@@ -420,7 +406,7 @@ static void fill_info(const sweep_jobs *m, const sweep_job *j, sweep_job_info *i
     info->points = j->points;
     info->points_done = j->done;
     info->progress = j->points ? (double)j->done / (double)j->points : 1.0;
-    const double now = now_s();
+    const double now = clock_mono_s();
     info->elapsed_s = (is_unfinished(j) ? now : j->finished) - j->created;
     info->expires_in_s = is_unfinished(j) ? -1 : fmax(0, j->expires - now);
     if (j->status == SWEEP_FAILED)
@@ -432,7 +418,7 @@ int sweep_jobs_info(sweep_jobs *m, const char *id, sweep_job_info *info)
     pthread_mutex_lock(&m->lock);
     sweep_job *j = find(m, id);
     if (j)
-        fill_info(m, j, info);
+        fill_info(j, info);
     pthread_mutex_unlock(&m->lock);
     return j ? 0 : -ENOENT;
 }
@@ -445,7 +431,7 @@ int sweep_jobs_result(sweep_jobs *m, const char *id, sweep_job_info *info, char 
     pthread_mutex_lock(&m->lock);
     sweep_job *j = find(m, id);
     if (j) {
-        fill_info(m, j, info);
+        fill_info(j, info);
         rc = -EBUSY;
         if (j->status == SWEEP_DONE && j->result) {
             rc = -ENOMEM;
@@ -466,12 +452,12 @@ int sweep_jobs_cancel(sweep_jobs *m, const char *id, sweep_job_info *info)
     int rc = -ENOENT;
     pthread_mutex_lock(&m->lock);
     sweep_job *j = find(m, id);
-    if (j && (is_unfinished(j) || j->finishing)) {
+    if (j && is_unfinished(j)) {
         cancel_job(m, j, BY_USER);
-        fill_info(m, j, info);
+        fill_info(j, info);
         rc = 0;
     } else if (j) {
-        fill_info(m, j, info);
+        fill_info(j, info);
         for (sweep_job **pp = &m->jobs; *pp; pp = &(*pp)->next_job)
             if (*pp == j) {
                 *pp = j->next_job;
@@ -491,24 +477,6 @@ void sweep_jobs_counts(sweep_jobs *m, size_t *active, size_t *kept)
     *active = m->active;
     *kept = m->kept;
     pthread_mutex_unlock(&m->lock);
-}
-
-void sweep_job_info_write_json(outbuf *b, const sweep_job_info *info)
-{
-    outbuf_printf(b, "{\"id\":\"%s\",\"status\":\"%s\",\"progress\":", info->id,
-                  sweep_job_status_name(info->status));
-    outbuf_double(b, info->progress, 0);
-    outbuf_printf(b, ",\"points\":%zu,\"points_done\":%zu,\"elapsed_s\":", info->points, info->points_done);
-    outbuf_double(b, info->elapsed_s, 0);
-    if (info->expires_in_s >= 0) {
-        outbuf_puts(b, ",\"expires_in_s\":");
-        outbuf_double(b, info->expires_in_s, 0);
-    }
-    if (info->status == SWEEP_FAILED) {
-        outbuf_puts(b, ",\"error\":");
-        api_error_write_json_object(b, &info->error);
-    }
-    outbuf_putc(b, '}');
 }
 
 void sweep_jobs_stop(sweep_jobs *m)

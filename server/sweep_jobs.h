@@ -38,11 +38,10 @@
 #include "../api/api_error.h"
 #include "../api/outbuf.h"
 #include "../api/sweep.h"
+#include "../api/sweep_job.h"
 #include "pool.h"
 
 typedef struct sweep_jobs sweep_jobs;
-
-#define SWEEP_JOB_ID_LEN 32 /* hex digits of 128 random bits */
 
 typedef struct sweep_jobs_config {
     size_t window;       /* points in the pool at once, over all sweeps (>= 1) */
@@ -52,22 +51,6 @@ typedef struct sweep_jobs_config {
     double sync_deadline_s;  /* wall-clock limit of a synchronous sweep */
     double async_deadline_s; /* wall-clock limit of an asynchronous job */
 } sweep_jobs_config;
-
-typedef enum sweep_job_status {
-    SWEEP_QUEUED = 0, SWEEP_RUNNING, SWEEP_DONE, SWEEP_FAILED, SWEEP_CANCELLED
-} sweep_job_status;
-
-const char *sweep_job_status_name(sweep_job_status s);
-
-typedef struct sweep_job_info {
-    char id[SWEEP_JOB_ID_LEN + 1];
-    sweep_job_status status;
-    size_t points, points_done;
-    double progress;       /* points_done / points */
-    double elapsed_s;      /* since submission, or until it finished */
-    double expires_in_s;   /* finished jobs: until forgotten; else < 0 */
-    api_error error;       /* SWEEP_FAILED: why (status 0 otherwise) */
-} sweep_job_info;
 
 /*
  * Called once per synchronous sweep, on the dispatcher thread, with the HTTP
@@ -108,10 +91,6 @@ int sweep_jobs_cancel(sweep_jobs *m, const char *id, sweep_job_info *info);
 
 /* Sweeps queued or running, and job records kept. */
 void sweep_jobs_counts(sweep_jobs *m, size_t *active, size_t *kept);
-
-/* Writes {"id", "status", "progress", "points", "points_done", "elapsed_s",
- * ["expires_in_s"], ["error"]}. */
-void sweep_job_info_write_json(outbuf *b, const sweep_job_info *info);
 
 /*
  * Refuses new sweeps, cancels every unfinished one (synchronous ones get
