@@ -39,6 +39,7 @@
 
 #include "check.h"
 #include "http_client.h"
+#include "http_expect.h"
 #include "request.h"
 #include "response.h"
 
@@ -80,16 +81,9 @@ static void still_serving(int port, const char *after)
 static void expect(int port, const char *method, const char *path, const char *body,
                    const char *const *headers, long status, const char *code, const char *what)
 {
-    http_reply r;
     cases_tried++;
-    CHECK(http_request(port, method, path, body, headers, &r) == 0);
-    char got[64];
-    http_error_code(&r, got, sizeof got);
-    int ok = r.status == status && (!code || strcmp(got, code) == 0);
-    if (!ok)
-        fprintf(stderr, "%s: got %ld %s, want %ld %s\n", what, r.status, got, status, code ? code : "");
-    CHECK(ok);
-    http_reply_free(&r);
+    if (!expect_reply(port, method, path, body, headers, status, code))
+        fprintf(stderr, "  the case: %.300s\n", what);
     still_serving(port, what);
 }
 

@@ -23,6 +23,7 @@
 #include "check.h"
 #include "handler.h"
 #include "http_client.h"
+#include "http_expect.h"
 
 static const char *binary;
 static char static_dir[64];
@@ -49,20 +50,6 @@ static void make_static_dir(void)
 static cJSON *parse(const http_reply *r)
 {
     return cJSON_ParseWithLength(r->body, r->len);
-}
-
-static void expect_error(int port, const char *method, const char *path, const char *body,
-                         const char *const *headers, long status, const char *code)
-{
-    http_reply r;
-    char buf[64];
-    CHECK(http_request(port, method, path, body, headers, &r) == 0);
-    if (r.status != status || strcmp(http_error_code(&r, buf, sizeof buf), code) != 0)
-        fprintf(stderr, "%s %s: got %ld %s, want %ld %s\n", method, path, r.status,
-                http_error_code(&r, buf, sizeof buf), status, code);
-    CHECK(r.status == status);
-    CHECK(strcmp(http_error_code(&r, buf, sizeof buf), code) == 0);
-    http_reply_free(&r);
 }
 
 static void test_endpoints(int port)
@@ -191,28 +178,28 @@ static void test_errors(int port)
 {
     static const char *const json[] = {"Content-Type: application/json", NULL};
     static const char *const form[] = {"Content-Type: application/x-www-form-urlencoded", NULL};
-    expect_error(port, "POST", "/api/v1/simulate", "{\"t_end\": 1,", json, 400, "invalid_json");
-    expect_error(port, "POST", "/api/v1/simulate", "", json, 400, "invalid_json");
-    expect_error(port, "GET", "/api/v1/nothing", NULL, NULL, 404, "not_found");
-    expect_error(port, "GET", "/api/v1/simulate", NULL, NULL, 405, "method_not_allowed");
-    expect_error(port, "DELETE", "/api/v1/models", NULL, NULL, 405, "method_not_allowed");
-    expect_error(port, "POST", "/api/v1/simulate", "{}", form, 415, "unsupported_media_type");
-    expect_error(port, "POST", "/api/v1/simulate",
+    expect_reply(port, "POST", "/api/v1/simulate", "{\"t_end\": 1,", json, 400, "invalid_json");
+    expect_reply(port, "POST", "/api/v1/simulate", "", json, 400, "invalid_json");
+    expect_reply(port, "GET", "/api/v1/nothing", NULL, NULL, 404, "not_found");
+    expect_reply(port, "GET", "/api/v1/simulate", NULL, NULL, 405, "method_not_allowed");
+    expect_reply(port, "DELETE", "/api/v1/models", NULL, NULL, 405, "method_not_allowed");
+    expect_reply(port, "POST", "/api/v1/simulate", "{}", form, 415, "unsupported_media_type");
+    expect_reply(port, "POST", "/api/v1/simulate",
                  "{\"robot\":{\"m0\":-1},\"t_end\":1,\"torques\":{\"type\":\"constant\",\"values\":[0,0,0,0]}}",
                  json, 422, "invalid_value");
-    expect_error(port, "POST", "/api/v1/simulate",
+    expect_reply(port, "POST", "/api/v1/simulate",
                  "{\"t_end\":1e999,\"torques\":{\"type\":\"constant\",\"values\":[0,0,0,0]}}", json, 422,
                  "invalid_value");
-    expect_error(port, "POST", "/api/v1/compare",
+    expect_reply(port, "POST", "/api/v1/compare",
                  "{\"models\":[\"exact\",\"magic\"],\"t_end\":1,\"torques\":{\"type\":\"constant\",\"values\":[0,0,0,0]}}",
                  json, 422, "unknown_model");
-    expect_error(port, "POST", "/api/v1/simulate",
+    expect_reply(port, "POST", "/api/v1/simulate",
                  "{\"t_end\":1,\"samples\":100001,\"torques\":{\"type\":\"constant\",\"values\":[0,0,0,0]}}",
                  json, 422, "limit_exceeded");
-    expect_error(port, "POST", "/api/v1/simulate",
+    expect_reply(port, "POST", "/api/v1/simulate",
                  "{\"t_end\":1,\"torques\":{\"type\":\"piecewise_constant\",\"t\":[0,0],\"values\":[[0,0,0,0],[0,0,0,0]]}}",
                  json, 422, "invalid_value");
-    expect_error(port, "POST", "/api/v1/simulate",
+    expect_reply(port, "POST", "/api/v1/simulate",
                  "{\"t_end\":10,\"solver\":{\"max_steps\":10},\"torques\":{\"type\":\"constant\",\"values\":[0.05,0.25,-0.05,0.2]}}",
                  json, 422, "step_limit");
     /* the 405 names what is allowed */
@@ -225,9 +212,9 @@ static void test_errors(int port)
     char *big = malloc(3 << 20);
     memset(big, ' ', 3 << 20);
     big[(3 << 20) - 1] = '\0';
-    expect_error(port, "POST", "/api/v1/simulate", big, json, 413, "body_too_large");
+    expect_reply(port, "POST", "/api/v1/simulate", big, json, 413, "body_too_large");
     static const char *const chunked[] = {"Content-Type: application/json", "Transfer-Encoding: chunked", NULL};
-    expect_error(port, "POST", "/api/v1/simulate", big, chunked, 413, "body_too_large");
+    expect_reply(port, "POST", "/api/v1/simulate", big, chunked, 413, "body_too_large");
     free(big);
     /* and the server still serves */
     CHECK(http_request(port, "GET", "/healthz", NULL, NULL, &r) == 0 && r.status == 200);
@@ -259,7 +246,7 @@ static void test_static(int port)
         CHECK(r.status == 404 && strstr(r.body, "root:") == NULL);
         http_reply_free(&r);
     }
-    expect_error(port, "POST", "/index.html", "x", NULL, 405, "method_not_allowed");
+    expect_reply(port, "POST", "/index.html", "x", NULL, 405, "method_not_allowed");
 }
 
 typedef struct conc {

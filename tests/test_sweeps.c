@@ -25,6 +25,7 @@
 
 #include "check.h"
 #include "http_client.h"
+#include "http_expect.h"
 
 static const char *binary;
 
@@ -61,19 +62,6 @@ static const char *str(const cJSON *o, const char *k)
 {
     const cJSON *v = cJSON_GetObjectItemCaseSensitive(o, k);
     return cJSON_IsString(v) ? v->valuestring : "";
-}
-
-static void expect(int port, const char *method, const char *path, const char *body,
-                   const char *const *headers, long status, const char *code)
-{
-    http_reply r;
-    char buf[64];
-    CHECK(http_request(port, method, path, body, headers, &r) == 0);
-    if (r.status != status || (code && strcmp(http_error_code(&r, buf, sizeof buf), code) != 0))
-        fprintf(stderr, "%s %s: got %ld %s\n", method, path, r.status, r.body);
-    CHECK(r.status == status);
-    CHECK(!code || strcmp(http_error_code(&r, buf, sizeof buf), code) == 0);
-    http_reply_free(&r);
 }
 
 /* POSTs an async sweep; returns 0 and the job path in loc. */
@@ -207,13 +195,13 @@ static void test_job_lifecycle(int port)
     CHECK(a.len == b.len && memcmp(a.body, b.body, a.len) == 0);
     http_reply_free(&a);
     http_reply_free(&b);
-    expect(port, "POST", loc, "{}", NULL, 405, "method_not_allowed");
-    expect(port, "DELETE", rpath, NULL, NULL, 405, "method_not_allowed");
-    expect(port, "DELETE", loc, NULL, NULL, 204, NULL); /* finished: forgotten */
-    expect(port, "GET", loc, NULL, NULL, 404, "not_found");
-    expect(port, "GET", rpath, NULL, NULL, 404, "not_found");
-    expect(port, "GET", "/api/v1/jobs/nothex", NULL, NULL, 404, "not_found");
-    expect(port, "GET", "/api/v1/jobs/0123456789abcdef0123456789abcdef", NULL, NULL, 404, "not_found");
+    expect_reply(port, "POST", loc, "{}", NULL, 405, "method_not_allowed");
+    expect_reply(port, "DELETE", rpath, NULL, NULL, 405, "method_not_allowed");
+    expect_reply(port, "DELETE", loc, NULL, NULL, 204, NULL); /* finished: forgotten */
+    expect_reply(port, "GET", loc, NULL, NULL, 404, "not_found");
+    expect_reply(port, "GET", rpath, NULL, NULL, 404, "not_found");
+    expect_reply(port, "GET", "/api/v1/jobs/nothex", NULL, NULL, 404, "not_found");
+    expect_reply(port, "GET", "/api/v1/jobs/0123456789abcdef0123456789abcdef", NULL, NULL, 404, "not_found");
 
     /* a big one: progress only grows; a single compare is served meanwhile */
     CHECK(start_job(port, BIG, loc, sizeof loc) == 0);
@@ -224,7 +212,7 @@ static void test_job_lifecycle(int port)
         CHECK(p >= last && p >= 0 && p <= 1);
         last = p;
         if (polls == 5) /* running: its result is not there yet */
-            expect(port, "GET", rpath, NULL, NULL, 409, "not_finished");
+            expect_reply(port, "GET", rpath, NULL, NULL, 409, "not_finished");
         polls++;
         usleep(5000);
     }
@@ -286,27 +274,27 @@ static void test_fairness_and_cancel(int port)
     CHECK(job_state(port, loc1, st, sizeof st, &p1, &after) == 200 && after == before && p1 < 1);
     char rpath[160];
     snprintf(rpath, sizeof rpath, "%s/result", loc1);
-    expect(port, "GET", rpath, NULL, NULL, 409, "cancelled");
-    expect(port, "DELETE", loc1, NULL, NULL, 204, NULL);
-    expect(port, "DELETE", loc2, NULL, NULL, 204, NULL);
+    expect_reply(port, "GET", rpath, NULL, NULL, 409, "cancelled");
+    expect_reply(port, "DELETE", loc1, NULL, NULL, 204, NULL);
+    expect_reply(port, "DELETE", loc2, NULL, NULL, 204, NULL);
 }
 
 static void test_bad_sweeps(int port)
 {
     const char *const J[] = {"Content-Type: application/json", NULL};
-    expect(port, "POST", "/api/v1/sweep", "{", J, 400, "invalid_json");
-    expect(port, "POST", "/api/v1/sweep", "{\"parameters\":[]}", J, 422, "missing_field");
-    expect(port, "POST", "/api/v1/sweep", "{\"base\":" BASE ",\"parameters\":[]}", J, 422, "invalid_value");
-    expect(port, "POST", "/api/v1/sweep",
+    expect_reply(port, "POST", "/api/v1/sweep", "{", J, 400, "invalid_json");
+    expect_reply(port, "POST", "/api/v1/sweep", "{\"parameters\":[]}", J, 422, "missing_field");
+    expect_reply(port, "POST", "/api/v1/sweep", "{\"base\":" BASE ",\"parameters\":[]}", J, 422, "invalid_value");
+    expect_reply(port, "POST", "/api/v1/sweep",
            "{\"base\":" BASE ",\"parameters\":[{\"path\":\"/torques/values/9\",\"values\":[1]}]}", J, 422,
            "invalid_value");
-    expect(port, "POST", "/api/v1/sweep",
+    expect_reply(port, "POST", "/api/v1/sweep",
            "{\"base\":" BASE ",\"parameters\":[{\"path\":\"/t_end\",\"values\":[1e999]}]}", J, 422, "invalid_value");
-    expect(port, "POST", "/api/v1/sweep",
+    expect_reply(port, "POST", "/api/v1/sweep",
            "{\"base\":" BASE ",\"parameters\":[{\"path\":\"/t_end\",\"values\":[-1]}]}", J, 422, "invalid_value");
-    expect(port, "GET", "/api/v1/sweep", NULL, NULL, 405, "method_not_allowed");
+    expect_reply(port, "GET", "/api/v1/sweep", NULL, NULL, 405, "method_not_allowed");
     /* more points than --max-sweep-points 2000 */
-    expect(port, "POST", "/api/v1/sweep",
+    expect_reply(port, "POST", "/api/v1/sweep",
            "{\"base\":" BASE ",\"parameters\":[{\"path\":\"/t_end\",\"from\":1,\"to\":2,\"steps\":100},"
            "{\"path\":\"/samples\",\"from\":2,\"to\":100,\"steps\":99}]}", J, 422, "limit_exceeded");
 }
@@ -323,8 +311,8 @@ static void test_limits(void)
     /* one sweep at once, one job kept: both kinds refused meanwhile (each
      * is decoded on the worker, behind at most two ~0.1 s points) */
     const char *const J[] = {"Content-Type: application/json", NULL};
-    expect(s.port, "POST", "/api/v1/sweep", DIAG, J, 503, "too_many_sweeps");
-    expect(s.port, "POST", "/api/v1/sweep", DIAG, ASYNC, 503, "too_many_sweeps");
+    expect_reply(s.port, "POST", "/api/v1/sweep", DIAG, J, 503, "too_many_sweeps");
+    expect_reply(s.port, "POST", "/api/v1/sweep", DIAG, ASYNC, 503, "too_many_sweeps");
     /* the job's own deadline (4 s for ~8 s of work) fails it */
     CHECK(wait_status(s.port, loc, "failed") == 0);
     http_reply r;
@@ -334,7 +322,7 @@ static void test_limits(void)
     cJSON_Delete(j);
     http_reply_free(&r);
     /* still kept: a second job is refused until the first expires (ttl 1 s) */
-    expect(s.port, "POST", "/api/v1/sweep", DIAG, ASYNC, 503, "too_many_sweeps");
+    expect_reply(s.port, "POST", "/api/v1/sweep", DIAG, ASYNC, 503, "too_many_sweeps");
     int gone = 0;
     for (int i = 0; i < 500 && !gone; i++) {
         char st[32];
@@ -350,7 +338,7 @@ static void test_limits(void)
     /* a synchronous sweep is bounded by --deadline */
     const char *args2[] = {"--workers", "2", "--deadline", "0.3", "--quiet", NULL};
     CHECK(server_spawn(&s, binary, args2) == 0);
-    expect(s.port, "POST", "/api/v1/sweep", SLOW_SWEEP, J, 504, "deadline_exceeded");
+    expect_reply(s.port, "POST", "/api/v1/sweep", SLOW_SWEEP, J, 504, "deadline_exceeded");
     CHECK(server_terminate(&s) == 0);
 }
 
