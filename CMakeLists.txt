@@ -91,8 +91,6 @@ add_subdirectory(model)
 add_subdirectory(api)
 add_subdirectory(cli)
 add_subdirectory(server)
-# /metrics reports model/build_info without the server seeing the rest of model/
-target_link_libraries(mecanum_http PRIVATE mecanum_build_info)
 if(MECANUM_BENCH)
   add_subdirectory(bench)
 endif()

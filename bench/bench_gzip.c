@@ -15,7 +15,7 @@
 #include <string.h>
 #include <time.h>
 
-#include "compress.h"
+#include "base/compress.h"
 #include "handler.h"
 #include "simulate.h"
 

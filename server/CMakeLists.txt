@@ -1,8 +1,11 @@
-# HTTP, threads and files; calls api/, never the physics directly.
+# server/: HTTP, threads, jobs and files, one folder per layer (server/README.md).
+# Each layer is a static library that links only the layers below it, and
+# check_layers.cmake fails the build on an include that points upward.
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(MHD REQUIRED IMPORTED_TARGET libmicrohttpd)
 # Sweep jobs shared by replicas (--redis): Debian's libhiredis-dev.
 pkg_check_modules(HIREDIS REQUIRED IMPORTED_TARGET hiredis)
+find_package(ZLIB REQUIRED)
 
 set(OPENAPI_SRC ${CMAKE_SOURCE_DIR}/api/openapi.json)
 set(OPENAPI_C ${CMAKE_CURRENT_BINARY_DIR}/openapi_doc.c)
@@ -12,36 +15,53 @@ add_custom_command(OUTPUT ${OPENAPI_C}
   DEPENDS ${OPENAPI_SRC} ${CMAKE_CURRENT_SOURCE_DIR}/embed.cmake
   COMMENT "Embedding openapi.json")
 
-# What runs when: the workers, their fair queue and the memory budget.
-add_library(mecanum_pool STATIC pool.c fair_queue.c budget.c)
-target_include_directories(mecanum_pool PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(mecanum_pool PUBLIC mecanum_model Threads::Threads)
+# Includes name a header by its path below server/ ("sched/pool.h") or below
+# the source root ("api/handler.h"); check_layers.cmake says which are allowed.
+set(MECANUM_SERVER_INCLUDES ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_SOURCE_DIR} ${CJSON_INCLUDE_DIRS})
 
-# Layering (issue 17): the HTTP server sees api/ only.  It links the api
-# and pool libraries for their symbols but not their usage requirements
-# ($<LINK_ONLY:...> through mecanum_http_deps), so model/ is not on its include path and
-# `#include "simulate.h"` fails to compile; check_layers.cmake fails the
-# build on relative includes of model/ headers, which need no path.
+# The layer check runs before any server/ object is compiled.
 set(LAYER_STAMP ${CMAKE_CURRENT_BINARY_DIR}/layers.ok)
-file(GLOB SERVER_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/*.c ${CMAKE_CURRENT_SOURCE_DIR}/*.h)
+file(GLOB_RECURSE LAYER_SOURCES ${CMAKE_SOURCE_DIR}/server/*.[ch] ${CMAKE_SOURCE_DIR}/api/*.[ch]
+     ${CMAKE_SOURCE_DIR}/model/*.[ch] ${CMAKE_SOURCE_DIR}/cli/*.[ch])
 add_custom_command(OUTPUT ${LAYER_STAMP}
-  COMMAND ${CMAKE_COMMAND} -DDIR=${CMAKE_CURRENT_SOURCE_DIR} -DSTAMP=${LAYER_STAMP}
+  COMMAND ${CMAKE_COMMAND} -DROOT=${CMAKE_SOURCE_DIR} -DSTAMP=${LAYER_STAMP}
           -P ${CMAKE_CURRENT_SOURCE_DIR}/check_layers.cmake
-  DEPENDS ${SERVER_SOURCES} ${CMAKE_CURRENT_SOURCE_DIR}/check_layers.cmake
-  COMMENT "Checking that server/ includes no model/ header")
-add_custom_target(check_server_layers DEPENDS ${LAYER_STAMP})
+  DEPENDS ${LAYER_SOURCES} ${CMAKE_CURRENT_SOURCE_DIR}/check_layers.cmake
+  COMMENT "Checking the layers: no upward include, no include cycle")
+add_custom_target(check_layers DEPENDS ${LAYER_STAMP})
 
-add_library(mecanum_http STATIC http_server.c client_addr.c conn_guard.c routes.c replies.c request_body.c get_endpoints.c submit.c simulations.c sweep_endpoints.c sweep_jobs.c redis_url.c redis_resolve.c redis_conn.c redis_jobs.c redis_dispatch.c queue_status.c config.c metrics.c static_files.c compress.c response_gzip.c probe.c ${OPENAPI_C})
-target_include_directories(mecanum_http PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
-                           PRIVATE ${CMAKE_SOURCE_DIR}/api ${CJSON_INCLUDE_DIRS})
-# $<LINK_ONLY> drops api's usage requirements, its definitions included: the
-# one the server needs is passed again here.
-target_compile_definitions(mecanum_http PRIVATE MECANUM_PRESETS_DIR="${MECANUM_PRESETS_DIR}")
-add_library(mecanum_http_deps INTERFACE) # $<LINK_ONLY> is honoured in INTERFACE links (CMake < 3.27)
-target_link_libraries(mecanum_http_deps INTERFACE $<LINK_ONLY:mecanum_api> $<LINK_ONLY:mecanum_pool>)
-find_package(ZLIB REQUIRED)
-target_link_libraries(mecanum_http PUBLIC mecanum_http_deps Threads::Threads PkgConfig::MHD ZLIB::ZLIB PkgConfig::HIREDIS)
-add_dependencies(mecanum_http check_server_layers)
+# mecanum_layer(name sources... DEPS libs...): one layer's library.  The
+# model and api libraries are linked for their symbols only ($<LINK_ONLY>),
+# so their folders are not on a server/ file's include path.
+function(mecanum_layer name)
+  cmake_parse_arguments(L "" "" "SOURCES;DEPS" ${ARGN})
+  add_library(${name} STATIC ${L_SOURCES})
+  target_include_directories(${name} PUBLIC ${MECANUM_SERVER_INCLUDES})
+  target_link_libraries(${name} PUBLIC ${L_DEPS} Threads::Threads)
+  # $<LINK_ONLY> drops api's usage requirements, its definitions included:
+  # the one api/catalog.h needs is passed again here.
+  target_compile_definitions(${name} PRIVATE MECANUM_PRESETS_DIR="${MECANUM_PRESETS_DIR}")
+  add_dependencies(${name} check_layers)
+endfunction()
+add_library(mecanum_model_api_symbols INTERFACE) # $<LINK_ONLY> is honoured in INTERFACE links (CMake < 3.27)
+target_link_libraries(mecanum_model_api_symbols INTERFACE $<LINK_ONLY:mecanum_api> $<LINK_ONLY:mecanum_model>)
 
-add_executable(mecanum-server main.c)
-target_link_libraries(mecanum-server PRIVATE mecanum_http)
+mecanum_layer(mecanum_base SOURCES base/compress.c
+              DEPS ZLIB::ZLIB)
+mecanum_layer(mecanum_pool SOURCES sched/pool.c sched/fair_queue.c sched/budget.c
+              DEPS mecanum_base mecanum_model_api_symbols)
+mecanum_layer(mecanum_jobs SOURCES jobs/sweep_jobs.c
+              jobs/redis/redis_url.c jobs/redis/redis_resolve.c jobs/redis/redis_conn.c
+              jobs/redis/redis_jobs.c jobs/redis/redis_dispatch.c
+              DEPS mecanum_pool PkgConfig::HIREDIS)
+mecanum_layer(mecanum_http SOURCES http/client_addr.c http/conn_guard.c http/replies.c http/request_body.c
+              http/response_gzip.c http/static_files.c http/metrics.c http/config.c
+              DEPS mecanum_jobs PkgConfig::MHD mecanum_build_info)
+mecanum_layer(mecanum_endpoints SOURCES endpoints/routes.c endpoints/simulations.c endpoints/sweep_endpoints.c
+              endpoints/get_endpoints.c endpoints/queue_status.c endpoints/submit.c ${OPENAPI_C}
+              DEPS mecanum_http)
+mecanum_layer(mecanum_service SOURCES main/http_server.c main/probe.c
+              DEPS mecanum_endpoints)
+
+add_executable(mecanum-server main/main.c)
+target_link_libraries(mecanum-server PRIVATE mecanum_service)

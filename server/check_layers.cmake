@@ -7,14 +7,14 @@
 # Not covered (yet): api/request.h and api/response.h still include model
 # headers themselves (api_request holds a sim_request by value), so model
 # types reach server/ through api/; closing that needs opaque api types.
-# Usage: cmake -DDIR=<server dir> -DSTAMP=<file> -P check_layers.cmake
-file(GLOB sources "${DIR}/*.c" "${DIR}/*.h")
+# Usage: cmake -DROOT=<source root> -DSTAMP=<file> -P check_layers.cmake
+file(GLOB_RECURSE sources "${ROOT}/server/*.c" "${ROOT}/server/*.h")
 set(bad "")
 foreach(f IN LISTS sources)
   file(STRINGS "${f}" lines REGEX "^[ \t]*#[ \t]*include[ \t]*\"[^\"]*model/")
   foreach(l IN LISTS lines)
-    if(NOT l MATCHES "model/invariant\\.h\"")
-      get_filename_component(name "${f}" NAME)
+    if(NOT l MATCHES "model/(invariant|build_info)\\.h\"")
+      file(RELATIVE_PATH name "${ROOT}/server" "${f}")
       string(STRIP "${l}" l)
       list(APPEND bad "server/${name}: ${l}")
     endif()

@@ -24,7 +24,7 @@ add_executable(test_fair_queue test_fair_queue.c)
 target_link_libraries(test_fair_queue PRIVATE mecanum_pool)
 target_include_directories(test_fair_queue PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 add_test(NAME test_fair_queue COMMAND test_fair_queue)
-add_executable(test_client_addr test_client_addr.c ${CMAKE_SOURCE_DIR}/server/client_addr.c)
+add_executable(test_client_addr test_client_addr.c ${CMAKE_SOURCE_DIR}/server/http/client_addr.c)
 add_test(NAME test_client_addr COMMAND test_client_addr)
 add_test(NAME test_cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_cli.sh
          $<TARGET_FILE:mecanum-sim> ${CMAKE_CURRENT_SOURCE_DIR}/validation_cases.tsv)
@@ -137,11 +137,11 @@ set_tests_properties(test_sched PROPERTIES TIMEOUT 300)
 # --redis: the URL parser, then three servers sharing a real Debian
 # redis-server the test starts on a free port (skipped, exit 77, when
 # redis-server is not installed).
-add_executable(test_redis_url test_redis_url.c ${CMAKE_SOURCE_DIR}/server/redis_url.c)
+add_executable(test_redis_url test_redis_url.c ${CMAKE_SOURCE_DIR}/server/jobs/redis/redis_url.c)
 add_test(NAME test_redis_url COMMAND test_redis_url)
 # The host-name lookup off the caller's thread, with getaddrinfo scripted
 # (a lookup that hangs, fails, changes its answer) by link-time wraps.
-add_executable(test_redis_resolve test_redis_resolve.c ${CMAKE_SOURCE_DIR}/server/redis_resolve.c)
+add_executable(test_redis_resolve test_redis_resolve.c ${CMAKE_SOURCE_DIR}/server/jobs/redis/redis_resolve.c)
 target_include_directories(test_redis_resolve PRIVATE ${CMAKE_SOURCE_DIR}/server)
 target_link_libraries(test_redis_resolve PRIVATE Threads::Threads)
 target_link_options(test_redis_resolve PRIVATE -Wl,--wrap=getaddrinfo -Wl,--wrap=pthread_mutex_destroy)
@@ -151,8 +151,8 @@ set_tests_properties(test_redis_resolve PROPERTIES TIMEOUT 120) # a lookup that 
 # name up on its caller's thread (a fake Redis; getaddrinfo wrapped in our
 # objects only, hiredis's own is the C library's).
 pkg_check_modules(TEST_HIREDIS REQUIRED IMPORTED_TARGET hiredis)
-add_executable(test_redis_conn test_redis_conn.c ${CMAKE_SOURCE_DIR}/server/redis_conn.c
-               ${CMAKE_SOURCE_DIR}/server/redis_resolve.c ${CMAKE_SOURCE_DIR}/server/redis_url.c)
+add_executable(test_redis_conn test_redis_conn.c ${CMAKE_SOURCE_DIR}/server/jobs/redis/redis_conn.c
+               ${CMAKE_SOURCE_DIR}/server/jobs/redis/redis_resolve.c ${CMAKE_SOURCE_DIR}/server/jobs/redis/redis_url.c)
 target_include_directories(test_redis_conn PRIVATE ${CMAKE_SOURCE_DIR}/server)
 target_link_libraries(test_redis_conn PRIVATE PkgConfig::TEST_HIREDIS Threads::Threads)
 target_link_options(test_redis_conn PRIVATE -Wl,--wrap=getaddrinfo)
@@ -174,7 +174,7 @@ set_tests_properties(test_queue_place PROPERTIES TIMEOUT 120)
 # pthread set-up failures in the server's constructors: our objects' calls
 # are redirected to the test's failing wrappers (tests/test_init_fail.c).
 add_executable(test_init_fail test_init_fail.c)
-target_link_libraries(test_init_fail PRIVATE mecanum_http)
+target_link_libraries(test_init_fail PRIVATE mecanum_service)
 target_link_options(test_init_fail PRIVATE
   -Wl,--wrap=pthread_mutex_init -Wl,--wrap=pthread_mutex_destroy
   -Wl,--wrap=pthread_cond_init -Wl,--wrap=pthread_cond_destroy

@@ -8,7 +8,7 @@
 #include <pthread.h>
 #include <stdatomic.h>
 
-#include "budget.h"
+#include "sched/budget.h"
 #include "check.h"
 
 typedef struct churn {

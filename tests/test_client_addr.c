@@ -8,7 +8,7 @@
 #include <netinet/in.h>
 #include <string.h>
 
-#include "../server/client_addr.h"
+#include "../server/http/client_addr.h"
 #include "check.h"
 
 static client_addr peer4(const char *ip)

@@ -15,7 +15,7 @@
 #include <string.h>
 
 #include "check.h"
-#include "fair_queue.h"
+#include "sched/fair_queue.h"
 
 typedef struct tagged {
     fq_entry e; /* first */

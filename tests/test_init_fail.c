@@ -26,10 +26,10 @@
 #include <stdio.h>
 #include <stdlib.h>
 
-#include "budget.h"
+#include "sched/budget.h"
 #include "check.h"
-#include "config.h"
-#include "http_server.h"
+#include "http/config.h"
+#include "main/http_server.h"
 
 int __real_pthread_mutex_init(pthread_mutex_t *m, const pthread_mutexattr_t *a);
 int __real_pthread_mutex_destroy(pthread_mutex_t *m);

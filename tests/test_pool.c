@@ -14,8 +14,8 @@
 #include <sched.h>
 
 #include "check.h"
-#include "clock.h"
-#include "pool.h"
+#include "base/clock.h"
+#include "sched/pool.h"
 
 /* A gate: work that blocks until the test opens it, and says it started. */
 typedef struct gate {

@@ -36,9 +36,9 @@
 #include <unistd.h>
 
 #include "check.h"
-#include "redis_conn.h"
-#include "redis_resolve.h"
-#include "redis_url.h"
+#include "jobs/redis/redis_conn.h"
+#include "jobs/redis/redis_resolve.h"
+#include "jobs/redis/redis_url.h"
 
 int __real_getaddrinfo(const char *node, const char *service, const struct addrinfo *hints,
                        struct addrinfo **res);

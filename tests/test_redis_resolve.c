@@ -25,7 +25,7 @@
 #include <time.h>
 
 #include "check.h"
-#include "redis_resolve.h"
+#include "jobs/redis/redis_resolve.h"
 
 int __real_getaddrinfo(const char *node, const char *service, const struct addrinfo *hints,
                        struct addrinfo **res);

@@ -1,0 +1,46 @@
+/*
+ * submit.h - the one seam between a request and the work that answers it:
+ * submit_and_suspend hands a request's pool items over and suspends its
+ * connection; complete_async, called by whoever finishes the request,
+ * resumes it.  Simulations, compares, sweeps and (with --redis) job
+ * results all come through here.
+ *
+ * The suspend/resume gate: two parties must be past their step before the
+ * connection is resumed: MHD's thread (it suspended the connection) and the
+ * completer (the response is ready in rs->resp).  rs->gate starts at 2 and
+ * each party decrements it; whoever brings it to 0 resumes, so a fast
+ * worker can never resume a connection that is not suspended yet.  After
+ * the resume, rs belongs to MHD's thread again and the completer must not
+ * touch it.
+ */
+#ifndef MECANUM_SUBMIT_H
+#define MECANUM_SUBMIT_H
+
+#include "http/server_state.h"
+
+/*
+ * On MHD's thread: queues items[0..n-1] (all or none) as one batch of
+ * rs->cost bytes for rs->client in the pool's fair queue, and suspends rs's
+ * connection.  rs->deadline (t0 + --deadline) covers the wait and every
+ * model: a request whose expected wait before it starts
+ * (pool_estimate_wait) already passes it is refused here.  Returns 0, or with nothing queued and the
+ * connection not suspended: -EBADMSG (a malformed X-Request-Id header,
+ * see queue_status.h; refuse_full answers 400), -ETIME (cannot start in time), the pool's
+ * -EAGAIN (full), -EDQUOT (the client's cap), -E2BIG (can never fit the
+ * budget), -EPIPE (shut down), -ENOMEM.
+ */
+int submit_and_suspend(request_state *rs, pool_item **items, size_t n);
+
+/* Seconds to put in Retry-After for a request like rs refused now: its
+ * expected wait, at least 1, at most 120. */
+unsigned retry_after_s(const request_state *rs);
+
+/* On the completer's thread, with rs->resp ready: marks rs done and passes
+ * the gate (see above).  rs must not be touched after. */
+void complete_async(request_state *rs);
+
+/* On MHD's thread: the 503 for a refused submit_and_suspend (rc); the 400
+ * for -EBADMSG. */
+enum MHD_Result refuse_full(request_state *rs, int rc);
+
+#endif

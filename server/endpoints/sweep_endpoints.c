@@ -1,0 +1,271 @@
+/* sweep_endpoints.c - see sweep_endpoints.h. */
+#include "sweep_endpoints.h"
+
+#include <errno.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <strings.h>
+
+#include "http/replies.h"
+#include "http/request_body.h"
+#include "http/response_gzip.h"
+#include "routes.h"
+#include "submit.h"
+
+/* Runs on the sweep dispatcher thread when a synchronous sweep finished. */
+static void on_sweep_done(void *ctx, int status, char *body, size_t len, unsigned retry_after_s)
+{
+    request_state *rs = ctx;
+    rs->resp.status = status;
+    rs->resp.content_type = "application/json";
+    rs->resp.body = body;
+    rs->resp.len = len;
+    response_gzip_apply(rs); /* on the dispatcher thread, not MHD's */
+    if (status == 503) {
+        rs->resp_header = "Retry-After";
+        snprintf(rs->resp_header_value, sizeof rs->resp_header_value, "%u",
+                 retry_after_s ? retry_after_s : 5);
+    }
+    complete_async(rs);
+}
+
+static int prefers_async(struct MHD_Connection *conn)
+{
+    const char *p = MHD_lookup_connection_value(conn, MHD_HEADER_KIND, "Prefer");
+    for (; p && *p; p++)
+        if (strncasecmp(p, "respond-async", 13) == 0)
+            return 1;
+    return 0;
+}
+
+static void set_error_resp(request_state *rs, const api_error *e, const char *retry_after)
+{
+    api_response_free(&rs->resp);
+    if (api_encode_error(e, &rs->resp) != 0)
+        rs->resp.status = 500;
+    if (retry_after) {
+        rs->resp_header = "Retry-After";
+        snprintf(rs->resp_header_value, sizeof rs->resp_header_value, "%s", retry_after);
+    }
+}
+
+/*
+ * On a worker (decoding a sweep validates the base once per axis value:
+ * up to SWEEP_MAX_DECODE_BYTES of work, too much for MHD's thread).  Sweeps
+ * up to sweep_sync_points points (without Prefer: respond-async) go on to
+ * run for this connection; larger ones become jobs answered 202 + Location.
+ */
+static void sweep_start_work(pool_item *item)
+{
+    job *j = (job *)item;
+    request_state *rs = j->rs;
+    server *s = rs->srv;
+    api_error err;
+    sweep sw;
+    int rc = sweep_decode(rs->body ? rs->body : "", rs->len, &s->cfg.limits, s->cfg.max_sweep_points, &sw, &err);
+    body_release(rs);
+    if (rc != 0) {
+        set_error_resp(rs, &err, NULL);
+        complete_async(rs);
+        return;
+    }
+    char id[SWEEP_JOB_ID_LEN + 1];
+    const int async = rs->prefer_async || sw.points > s->cfg.sweep_sync_points;
+    rc = sweep_jobs_submit(s->sweeps, &sw, rs->client.text, async ? NULL : on_sweep_done, rs, &rs->cancel, id);
+    if (rc != 0) {
+        sweep_free(&sw);
+        metrics_count_rejected();
+        if (rc == -EPIPE)
+            api_error_set(&err, 503, "shutting_down", NULL, "the server is shutting down");
+        else if (rc == -EDQUOT)
+            api_error_set(&err, 503, "too_many_sweeps", NULL,
+                          "this client has %u sweeps queued or running already; retry when one is done",
+                          s->cfg.client_sweeps);
+        else if (rc == -ENOTCONN)
+            api_error_set(&err, 503, "queue_unavailable", NULL,
+                          "the job queue (Redis) cannot be reached; retry shortly");
+        else if (rc == -EAGAIN)
+            api_error_set(&err, 503, "too_many_sweeps", NULL,
+                          "the server runs as many sweeps (or keeps as many unfinished jobs) as it may; retry later");
+        else
+            api_error_set(&err, 500, "internal", NULL, "cannot start the sweep");
+        char retry[16];
+        snprintf(retry, sizeof retry, "%u", rc == -EPIPE ? 5 : rc == -ENOTCONN ? 2 : retry_after_s(rs));
+        set_error_resp(rs, &err, err.status == 503 ? retry : NULL);
+        complete_async(rs);
+        return;
+    }
+    if (!async)
+        return; /* on_sweep_done completes the request */
+    sweep_job_info info;
+    outbuf b;
+    outbuf_init(&b, 0);
+    if (sweep_jobs_info(s->sweeps, id, &info) == 0)
+        sweep_job_info_write_json(&b, &info);
+    else /* expired already: cannot happen with ttl >= 1 s, but say so */
+        outbuf_printf(&b, "{\"id\":\"%s\"}", id);
+    rs->resp.status = 202;
+    rs->resp.content_type = "application/json";
+    rs->resp.body = outbuf_steal(&b, &rs->resp.len);
+    rs->resp_header = MHD_HTTP_HEADER_LOCATION;
+    snprintf(rs->resp_header_value, sizeof rs->resp_header_value, "/api/v1/jobs/%s", id);
+    complete_async(rs);
+}
+
+/* One pool item for rs (its jobs[0]) running `work`; suspends rs, or
+ * answers the refusal. */
+static enum MHD_Result submit_one(request_state *rs, void (*work)(pool_item *))
+{
+    rs->jobs[0].item.work = work;
+    rs->jobs[0].rs = rs;
+    rs->jobs[0].index = 0;
+    pool_item *item = &rs->jobs[0].item;
+    int rc = submit_and_suspend(rs, &item, 1);
+    return rc != 0 ? refuse_full(rs, rc) : MHD_YES;
+}
+
+enum MHD_Result start_sweep(request_state *rs)
+{
+    server *s = rs->srv;
+    rs->decoded = 1;
+    if (atomic_load(&s->shutting_down))
+        return send_error(rs, 503, "shutting_down", "the server is shutting down", "Retry-After", "5");
+    rs->prefer_async = prefers_async(rs->conn);
+    return submit_one(rs, sweep_start_work);
+}
+
+static int is_job_id(const char *p, size_t n)
+{
+    if (n != SWEEP_JOB_ID_LEN)
+        return 0;
+    for (size_t i = 0; i < n; i++)
+        if (!((p[i] >= '0' && p[i] <= '9') || (p[i] >= 'a' && p[i] <= 'f')))
+            return 0;
+    return 1;
+}
+
+/* --redis: Redis unreachable (503, retry) or a record that makes no sense (500). */
+static enum MHD_Result queue_unavailable(request_state *rs, int rc)
+{
+    if (rc == -EIO)
+        return send_error(rs, 500, "internal", "the job's record in Redis cannot be read", NULL, NULL);
+    return send_error(rs, 503, "queue_unavailable", "the job queue (Redis) cannot be reached; retry shortly",
+                      "Retry-After", "2");
+}
+
+/* Why a job's result cannot be given: rc from sweep_jobs_result (not 0). */
+static void result_error(int rc, const sweep_job_info *info, const char *key, api_error *e)
+{
+    if (rc == -ENOENT)
+        api_error_set(e, 404, "not_found", NULL, "no such job (unknown, expired or deleted)");
+    else if (rc == -ENOMEM)
+        api_error_set(e, 500, "internal", NULL, "out of memory");
+    else if (rc == -EIO)
+        api_error_set(e, 500, "internal", NULL, "the job's record in Redis cannot be read");
+    else if (rc == -ENOTCONN)
+        api_error_set(e, 503, "queue_unavailable", NULL, "the job queue (Redis) cannot be reached; retry shortly");
+    else if (info->status == SWEEP_FAILED)
+        api_error_set(e, 409, "job_failed", info->error.field, "the sweep failed: %s", info->error.message);
+    else if (info->status == SWEEP_CANCELLED)
+        api_error_set(e, 409, "cancelled", NULL, "the sweep was cancelled");
+    else
+        api_error_set(e, 409, "not_finished", NULL, "the sweep is %s (%.0f %% done); poll /api/v1/jobs/%s",
+                      sweep_job_status_name(info->status), 100 * info->progress, key);
+}
+
+/*
+ * On a worker, with --redis: the result is rebuilt from Redis, which means
+ * decoding the job's spec (up to SWEEP_MAX_DECODE_BYTES of work) and
+ * encoding its grid, then gzip'd when asked; on MHD's thread that would
+ * hold every other client meanwhile.
+ */
+static void remote_result_work(pool_item *item)
+{
+    request_state *rs = ((job *)item)->rs;
+    sweep_job_info info = {0}; /* read only for -EBUSY, which fills it */
+    char *body = NULL;
+    size_t len = 0;
+    int gzipped = 0;
+    if (atomic_load(&rs->cancel)) { /* the client hung up while it waited (conn_guard.h) */
+        api_error e;
+        api_error_set(&e, 499, "client_closed", NULL, "the client closed the connection; the work was stopped");
+        set_error_resp(rs, &e, NULL);
+        complete_async(rs);
+        return;
+    }
+    int rc = sweep_jobs_result(rs->srv->sweeps, rs->job_id, &info, 0, &body, &len, &gzipped);
+    if (rc == 0) {
+        rs->resp.status = 200;
+        rs->resp.content_type = "application/json";
+        rs->resp.body = body;
+        rs->resp.len = len;
+        response_gzip_apply(rs);
+    } else {
+        api_error e;
+        result_error(rc, &info, rs->job_id, &e);
+        set_error_resp(rs, &e, e.status == 503 ? "2" : NULL);
+    }
+    complete_async(rs);
+}
+
+enum MHD_Result start_remote_result(request_state *rs)
+{
+    rs->decoded = 1;
+    return submit_one(rs, remote_result_work);
+}
+
+static enum MHD_Result serve_result(request_state *rs, const char *key)
+{
+    server *s = rs->srv;
+    response_gzip_wanted(rs);
+    if (sweep_jobs_in_redis(s->sweeps)) {
+        /* not from this first callback: see start_remote_result */
+        snprintf(rs->job_id, sizeof rs->job_id, "%s", key);
+        return MHD_YES;
+    }
+    sweep_job_info info = {0};
+    char *body;
+    size_t len;
+    int rc = sweep_jobs_result(s->sweeps, key, &info, rs->gzip_ok, &body, &len, &rs->gzipped);
+    if (rc == 0)
+        return send_owned(rs, 200, "application/json", body, len, NULL, NULL);
+    api_error e;
+    result_error(rc, &info, key, &e);
+    if (e.status == 503)
+        return send_error(rs, 503, e.code, e.message, "Retry-After", "2");
+    return send_api_error(rs, &e);
+}
+
+enum MHD_Result serve_job(request_state *rs, const char *id, const char *method)
+{
+    server *s = rs->srv;
+    size_t n = strcspn(id, "/");
+    const char *rest = id + n;
+    const int result = strcmp(rest, "/result") == 0;
+    if (!is_job_id(id, n) || (*rest && !result))
+        return send_error(rs, 404, "not_found", "no such job (ids are 32 hex digits)", NULL, NULL);
+    char key[SWEEP_JOB_ID_LEN + 1];
+    memcpy(key, id, n);
+    key[n] = '\0';
+    const int del = strcmp(method, MHD_HTTP_METHOD_DELETE) == 0;
+    if (!is_get_or_head(method) && !(del && !result))
+        return send_error(rs, 405, "method_not_allowed",
+                          result ? "a job's result takes GET or HEAD" : "a job takes GET, HEAD or DELETE",
+                          MHD_HTTP_HEADER_ALLOW, result ? "GET, HEAD" : "GET, HEAD, DELETE");
+    if (result)
+        return serve_result(rs, key);
+    sweep_job_info info;
+    int rc = del ? sweep_jobs_cancel(s->sweeps, key, &info) : sweep_jobs_info(s->sweeps, key, &info);
+    if (rc == -ENOENT)
+        return send_error(rs, 404, "not_found", "no such job (unknown, expired or deleted)", NULL, NULL);
+    if (rc == -ENOTCONN || rc == -EIO)
+        return queue_unavailable(rs, rc);
+    if (rc == 1) /* a finished job, now forgotten */
+        return send_owned(rs, 204, "application/json", NULL, 0, NULL, NULL);
+    outbuf b;
+    outbuf_init(&b, 0);
+    sweep_job_info_write_json(&b, &info);
+    return send_buf(rs, 200, "application/json", &b, NULL, NULL);
+}
+

@@ -1,0 +1,395 @@
+/* conn_guard.c - see conn_guard.h. */
+#include "conn_guard.h"
+
+#include <errno.h>
+#include <pthread.h>
+#include <stdatomic.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/ioctl.h>
+#include <sys/socket.h>
+#include <time.h>
+#ifdef __linux__
+#include <linux/sockios.h> /* SIOCOUTQ */
+#endif
+
+#include "base/clock.h"
+#include "base/thread_name.h"
+#include "metrics.h"
+
+/* How often the watchdog looks: a fraction of the shortest rule. */
+#define TICK_MAX_S 0.25
+
+typedef enum phase { PH_HEADERS, PH_RECEIVING, PH_WAITING, PH_SENDING, PH_IDLE } phase;
+
+struct conn_track {
+    conn_guard *g;
+    int fd;
+    client_addr peer;
+    int over_cap;        /* MHD's thread only */
+    atomic_int phase;
+    atomic_llong phase_us; /* when the phase began, clock_mono_s in microseconds */
+    atomic_ullong progress; /* bytes received in PH_RECEIVING, position in PH_SENDING */
+    atomic_ullong total;    /* response bytes in PH_SENDING */
+    /* the watchdog's, under g->lock */
+    int killed;
+    double win_start;
+    unsigned long long win_progress;
+    int win_phase;
+    atomic_int *on_hangup; /* set to 1 if the peer closes while the request waits;
+                            * written by MHD's thread only, under g->lock */
+    int hung_up;           /* the watchdog's, under g->lock */
+    long long win_phase_us; /* phase_us of the transfer the window measures */
+    conn_track *next, *prev;
+};
+
+struct conn_guard {
+    conn_guard_config cfg;
+    pthread_mutex_t lock;
+    pthread_cond_t wake;
+    pthread_t thread;
+    int stopping;
+    size_t open;
+    conn_track *head;
+};
+
+static long long now_us(void)
+{
+    return (long long)(clock_mono_s() * 1e6);
+}
+
+static void set_phase(conn_track *t, phase p)
+{
+    atomic_store_explicit(&t->progress, 0, memory_order_relaxed);
+    atomic_store_explicit(&t->phase_us, now_us(), memory_order_relaxed);
+    atomic_store_explicit(&t->phase, (int)p, memory_order_release);
+}
+
+/* Under g->lock. */
+static void kill_track(conn_track *t, metrics_conn_event why)
+{
+    if (t->killed)
+        return;
+    t->killed = 1;
+    shutdown(t->fd, SHUT_RDWR);
+    metrics_count_conn_event(why);
+}
+
+static int waits_for_headers(const conn_track *t)
+{
+    int p = atomic_load_explicit(&t->phase, memory_order_acquire);
+    return p == PH_HEADERS || p == PH_IDLE;
+}
+
+/*
+ * Under g->lock: how far the transfer has got.  Receiving: the body bytes
+ * read.  Sending: the bytes handed to MHD minus those still in the socket's
+ * send queue (SIOCOUTQ: not yet acknowledged by the peer), so a reader that
+ * stops once MHD has been given the whole response (its tail waiting in the
+ * socket buffer, the response buffer and its reservation still held until
+ * the last byte goes out) stops making progress too.  What MHD holds in its
+ * own buffer (at most one block) counts as sent: a small leniency.
+ */
+static unsigned long long transfer_progress(const conn_track *t, int p)
+{
+    unsigned long long prog = atomic_load_explicit(&t->progress, memory_order_relaxed);
+#ifdef SIOCOUTQ
+    int unsent = 0;
+    if (p == PH_SENDING && t->fd >= 0 && ioctl(t->fd, SIOCOUTQ, &unsent) == 0 && unsent > 0)
+        prog = prog > (unsigned long long)unsent ? prog - (unsigned long long)unsent : 0;
+#else
+    (void)p;
+#endif
+    return prog;
+}
+
+/* Under g->lock: the rate rule for one track in a transfer phase. */
+static void check_rate(conn_guard *g, conn_track *t, int p, double now)
+{
+    unsigned long long prog = transfer_progress(t, p);
+    long long began = atomic_load_explicit(&t->phase_us, memory_order_relaxed);
+    /* A new transfer gets a new window: the phase changed, or it began again
+     * (a second response on a kept-alive connection may start between two
+     * ticks, in the same phase as the first, after an idle gap). */
+    if (t->win_phase != p || t->win_phase_us != began) {
+        t->win_phase = p;
+        t->win_phase_us = began;
+        t->win_start = now;
+        t->win_progress = prog;
+        return;
+    }
+    /* Bytes moving from MHD's buffer into the socket lower the estimate
+     * above: progress never counts backwards within a transfer. */
+    if (prog < t->win_progress)
+        prog = t->win_progress;
+    double span = now - t->win_start;
+    if (span < g->cfg.rate_window_s)
+        return;
+    double need = g->cfg.min_rate * span;
+    if (p == PH_SENDING) {
+        unsigned long long total = atomic_load_explicit(&t->total, memory_order_relaxed);
+        double left = total > t->win_progress ? (double)(total - t->win_progress) : 0;
+        need = need < left ? need : left;
+    }
+    if ((double)(prog - t->win_progress) < need) {
+        kill_track(t, p == PH_SENDING ? CONN_DROPPED_SLOW_DOWNLOAD : CONN_DROPPED_SLOW_UPLOAD);
+        return;
+    }
+    t->win_start = now;
+    t->win_progress = prog;
+}
+
+/* The peer has closed its end (or reset it): a peek reads end-of-file or
+ * fails for a reason other than "nothing yet".  Never blocks, consumes
+ * nothing (MHD reads the socket itself once the request is resumed). */
+static int peer_closed(int fd)
+{
+    char c;
+    const ssize_t n = recv(fd, &c, 1, MSG_PEEK | MSG_DONTWAIT);
+    return n == 0 || (n < 0 && errno != EAGAIN && errno != EWOULDBLOCK && errno != EINTR);
+}
+
+/* Under g->lock: a waiting request whose client hung up stops its work. */
+static void check_hangup(conn_track *t)
+{
+    if (t->on_hangup && !t->hung_up && t->fd >= 0 && peer_closed(t->fd)) {
+        atomic_store(t->on_hangup, 1);
+        t->hung_up = 1; /* once: a closed connection carries no next request */
+        metrics_count_abandoned();
+    }
+}
+
+static void check_all(conn_guard *g)
+{
+    const double now = clock_mono_s();
+    for (conn_track *t = g->head; t; t = t->next) {
+        if (t->killed)
+            continue;
+        int p = atomic_load_explicit(&t->phase, memory_order_acquire);
+        double since = now - (double)atomic_load_explicit(&t->phase_us, memory_order_relaxed) * 1e-6;
+        if (p == PH_HEADERS && since > g->cfg.header_timeout_s)
+            kill_track(t, CONN_DROPPED_HEADERS);
+        else if (p == PH_IDLE && since > g->cfg.idle_timeout_s)
+            kill_track(t, CONN_DROPPED_IDLE);
+        else if ((p == PH_RECEIVING || p == PH_SENDING) && g->cfg.min_rate > 0)
+            check_rate(g, t, p, now);
+        else if (p == PH_WAITING)
+            check_hangup(t);
+    }
+}
+
+static void *watchdog(void *arg)
+{
+    thread_name_set("mecanum-watch");
+    conn_guard *g = arg;
+    double tick = g->cfg.header_timeout_s / 4;
+    if (g->cfg.rate_window_s / 4 < tick)
+        tick = g->cfg.rate_window_s / 4;
+    if (tick > TICK_MAX_S)
+        tick = TICK_MAX_S;
+    pthread_mutex_lock(&g->lock);
+    while (!g->stopping) {
+        struct timespec ts;
+        clock_deadline_after_ms(&ts, (long)(tick * 1000));
+        pthread_cond_timedwait(&g->wake, &g->lock, &ts);
+        if (!g->stopping)
+            check_all(g);
+    }
+    pthread_mutex_unlock(&g->lock);
+    return NULL;
+}
+
+int conn_guard_create(const conn_guard_config *cfg, conn_guard **out)
+{
+    *out = NULL;
+    conn_guard *g = calloc(1, sizeof *g);
+    if (!g)
+        return -ENOMEM;
+    g->cfg = *cfg;
+    int rc = pthread_mutex_init(&g->lock, NULL);
+    if (rc == 0) {
+        rc = clock_cond_init(&g->wake);
+        if (rc == 0) {
+            rc = pthread_create(&g->thread, NULL, watchdog, g);
+            if (rc == 0) {
+                *out = g;
+                return 0;
+            }
+            pthread_cond_destroy(&g->wake);
+        }
+        pthread_mutex_destroy(&g->lock);
+    }
+    free(g);
+    return -rc;
+}
+
+void conn_guard_destroy(conn_guard *g)
+{
+    if (!g)
+        return;
+    pthread_mutex_lock(&g->lock);
+    g->stopping = 1;
+    pthread_cond_signal(&g->wake);
+    pthread_mutex_unlock(&g->lock);
+    pthread_join(g->thread, NULL);
+    while (g->head) { /* only if MHD never notified CLOSED */
+        conn_track *t = g->head;
+        g->head = t->next;
+        free(t);
+    }
+    pthread_cond_destroy(&g->wake);
+    pthread_mutex_destroy(&g->lock);
+    free(g);
+}
+
+/* Under g->lock: closes the connection waiting longest for its headers. */
+static void evict_oldest_waiting(conn_guard *g)
+{
+    conn_track *oldest = NULL;
+    long long oldest_us = 0;
+    for (conn_track *t = g->head; t; t = t->next) {
+        long long us = atomic_load_explicit(&t->phase_us, memory_order_relaxed);
+        if (!t->killed && waits_for_headers(t) && (!oldest || us < oldest_us)) {
+            oldest = t;
+            oldest_us = us;
+        }
+    }
+    if (oldest)
+        kill_track(oldest, CONN_EVICTED);
+}
+
+/* Under g->lock: connections from t's address, t included. */
+static unsigned count_from(conn_guard *g, const conn_track *t)
+{
+    unsigned n = 0;
+    for (conn_track *o = g->head; o; o = o->next)
+        n += !o->killed && memcmp(o->peer.bytes, t->peer.bytes, sizeof t->peer.bytes) == 0;
+    return n;
+}
+
+static void on_started(conn_guard *g, struct MHD_Connection *c, void **socket_context)
+{
+    conn_track *t = calloc(1, sizeof *t);
+    if (!t)
+        return; /* unguarded, but served */
+    t->g = g;
+    const union MHD_ConnectionInfo *fd = MHD_get_connection_info(c, MHD_CONNECTION_INFO_CONNECTION_FD);
+    const union MHD_ConnectionInfo *ad = MHD_get_connection_info(c, MHD_CONNECTION_INFO_CLIENT_ADDRESS);
+    t->fd = fd ? (int)fd->connect_fd : -1;
+    client_addr_from_sockaddr(ad ? ad->client_addr : NULL, &t->peer);
+    set_phase(t, PH_HEADERS);
+    pthread_mutex_lock(&g->lock);
+    const unsigned reserve = g->cfg.max_connections / 16 > 8 ? g->cfg.max_connections / 16 : 8;
+    if (g->open + reserve >= g->cfg.max_connections)
+        evict_oldest_waiting(g);
+    t->next = g->head;
+    if (g->head)
+        g->head->prev = t;
+    g->head = t;
+    g->open++;
+    if (g->cfg.per_address && !trusted_proxies_contain(g->cfg.proxies, t->peer.bytes))
+        t->over_cap = count_from(g, t) > g->cfg.per_address;
+    pthread_mutex_unlock(&g->lock);
+    *socket_context = t;
+}
+
+static void on_closed(conn_guard *g, void **socket_context)
+{
+    conn_track *t = *socket_context;
+    if (!t)
+        return;
+    *socket_context = NULL;
+    pthread_mutex_lock(&g->lock);
+    if (t->prev)
+        t->prev->next = t->next;
+    else
+        g->head = t->next;
+    if (t->next)
+        t->next->prev = t->prev;
+    g->open--;
+    pthread_mutex_unlock(&g->lock);
+    free(t);
+}
+
+void conn_guard_notify(void *cls, struct MHD_Connection *c, void **socket_context,
+                       enum MHD_ConnectionNotificationCode code)
+{
+    if (code == MHD_CONNECTION_NOTIFY_STARTED)
+        on_started(cls, c, socket_context);
+    else if (code == MHD_CONNECTION_NOTIFY_CLOSED)
+        on_closed(cls, socket_context);
+}
+
+size_t conn_guard_open(conn_guard *g)
+{
+    pthread_mutex_lock(&g->lock);
+    size_t n = g->open;
+    pthread_mutex_unlock(&g->lock);
+    return n;
+}
+
+conn_track *conn_track_of(struct MHD_Connection *c)
+{
+    const union MHD_ConnectionInfo *i = MHD_get_connection_info(c, MHD_CONNECTION_INFO_SOCKET_CONTEXT);
+    return i ? i->socket_context : NULL;
+}
+
+int conn_track_request_begun(conn_track *t)
+{
+    if (!t)
+        return 0;
+    set_phase(t, PH_RECEIVING);
+    return t->over_cap;
+}
+
+void conn_track_received(conn_track *t, size_t n)
+{
+    if (t)
+        atomic_fetch_add_explicit(&t->progress, n, memory_order_relaxed);
+}
+
+/* MHD's thread is the only writer of on_hangup, so it may read it unlocked. */
+static void set_on_hangup(conn_track *t, atomic_int *flag)
+{
+    if (t->on_hangup == flag)
+        return;
+    pthread_mutex_lock(&t->g->lock);
+    t->on_hangup = flag;
+    pthread_mutex_unlock(&t->g->lock);
+}
+
+void conn_track_waiting(conn_track *t, atomic_int *on_hangup)
+{
+    if (t && atomic_load_explicit(&t->phase, memory_order_relaxed) == PH_RECEIVING) {
+        set_phase(t, PH_WAITING);
+        set_on_hangup(t, on_hangup);
+    }
+}
+
+void conn_track_replied(conn_track *t)
+{
+    if (t)
+        set_on_hangup(t, NULL);
+}
+
+void conn_track_sending(conn_track *t, size_t total)
+{
+    if (!t)
+        return;
+    atomic_store_explicit(&t->total, total, memory_order_relaxed); /* reply_queue ends the hang-up watch */
+    set_phase(t, PH_SENDING);
+}
+
+void conn_track_sent(conn_track *t, size_t pos)
+{
+    if (t)
+        atomic_store_explicit(&t->progress, pos, memory_order_relaxed);
+}
+
+void conn_track_request_done(conn_track *t)
+{
+    if (!t)
+        return;
+    set_on_hangup(t, NULL); /* the flag's owner is about to be freed */
+    set_phase(t, PH_IDLE);
+}

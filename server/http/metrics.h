@@ -1,0 +1,46 @@
+/*
+ * metrics.h - counters for GET /metrics (Prometheus text format).
+ *
+ * All counters are atomics updated from any thread without a lock; the
+ * exposition reads them one by one, so a scrape is not a consistent snapshot
+ * across counters (Prometheus does not need one).
+ */
+#ifndef MECANUM_METRICS_H
+#define MECANUM_METRICS_H
+
+#include "api/outbuf.h"
+
+typedef enum metrics_endpoint {
+    EP_SIMULATE, EP_COMPARE, EP_SWEEP, EP_JOBS, EP_MODELS, EP_PRESETS, EP_LIMITS, EP_OPENAPI,
+    EP_HEALTHZ, EP_READYZ, EP_METRICS, EP_STATIC, EP_OTHER, EP_QUEUE, EP_COUNT
+} metrics_endpoint;
+
+void metrics_init(void);
+void metrics_count_request(metrics_endpoint ep, int status);
+/* One simulation (one model) that ran, with its wall time and solver steps. */
+void metrics_observe_simulation(double seconds, long steps);
+void metrics_count_rejected(void);
+/* A request whose client hung up while it waited; its work, if any was left, was stopped. */
+void metrics_count_abandoned(void);
+/* What the connection layer refused or dropped, each counted once. */
+typedef enum metrics_conn_event {
+    CONN_REFUSED_PER_ADDRESS, /* over --per-ip-limit: answered 503 too_many_connections */
+    CONN_DROPPED_HEADERS,     /* headers not complete within --header-timeout */
+    CONN_DROPPED_IDLE,        /* keep-alive connection idle past --connection-timeout */
+    CONN_DROPPED_SLOW_UPLOAD, /* body slower than --min-rate over --rate-window */
+    CONN_DROPPED_SLOW_DOWNLOAD, /* response read slower than --min-rate */
+    CONN_EVICTED,             /* oldest connection waiting for headers, closed to admit a new one */
+    CONN_EVENT_COUNT
+} metrics_conn_event;
+void metrics_count_conn_event(metrics_conn_event e);
+/* A reply libmicrohttpd sent itself (414, 431, 400 for a malformed request...). */
+void metrics_count_library_reply(unsigned status);
+/* Appends the connection-layer counters and the open-connection gauge. */
+void metrics_write_connections(outbuf *b, unsigned long open);
+
+/* Appends the sweep gauges: sweeps queued or running, job records kept. */
+void metrics_write_sweeps(outbuf *b, unsigned long active, unsigned long kept);
+/* Appends the exposition; queue depth and busy workers are passed in. */
+void metrics_write(outbuf *b, unsigned long queued, unsigned long busy, unsigned long workers);
+
+#endif

@@ -1,0 +1,561 @@
+/* redis_jobs.c - the HTTP side of Redis jobs: admission, status, result,
+ * cancel, metrics, lifecycle.  See redis_jobs.h; the dispatcher thread is
+ * redis_dispatch.c. */
+#include "redis_jobs_internal.h"
+
+#include <errno.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/random.h>
+#include <unistd.h>
+
+#include "base/clock.h"
+#include "jobs/sweep_jobs.h"
+
+/* Admission, atomic: the client's unfinished jobs (forgetting ended ones)
+ * against its cap, then the kept jobs (forgetting expired ones, then the
+ * finished one that ended first) against max_kept; then the record, the
+ * job's points stream with its consumer group, and its place in the active
+ * set.  KEYS: jobs zset, client set, job hash, points stream.  ARGV: id,
+ * max_kept, max_per_client, created, expire_s, field/value pairs...
+ * Returns 0, -1 (client cap) or -2 (kept jobs all unfinished). */
+static const char ADMIT_LUA[] =
+    "local P='" RK_PREFIX "'\n"
+    "local function st(id) return redis.call('HGET',P..'job:'..id,'status') end\n"
+    "local n=0\n"
+    "for _,id in ipairs(redis.call('SMEMBERS',KEYS[2])) do\n"
+    "  if st(id)=='queued' then n=n+1 else redis.call('SREM',KEYS[2],id) end end\n"
+    "if tonumber(ARGV[3])>0 and n>=tonumber(ARGV[3]) then return -1 end\n"
+    "local max=tonumber(ARGV[2])\n"
+    "if redis.call('ZCARD',KEYS[1])>=max then\n"
+    "  local victim,vt=nil,nil\n"
+    "  for _,id in ipairs(redis.call('ZRANGE',KEYS[1],0,-1)) do\n"
+    "    local h=redis.call('HMGET',P..'job:'..id,'status','finished')\n"
+    "    if not h[1] then redis.call('ZREM',KEYS[1],id)\n"
+    "    elseif h[1]~='queued' then local f=tonumber(h[2]) or 0\n"
+    "      if not vt or f<vt then victim,vt=id,f end end end\n"
+    "  if redis.call('ZCARD',KEYS[1])>=max then\n"
+    "    if not victim then return -2 end\n"
+    "    redis.call('DEL',P..'job:'..victim,P..'cells:'..victim,P..'seen:'..victim,P..'points:'..victim)\n"
+    "    redis.call('ZREM',KEYS[1],victim) end end\n"
+    "redis.call('XGROUP','CREATE',KEYS[4],'" RK_GROUP "','0','MKSTREAM')\n" /* the first of the record's writes */
+    "redis.call('HSET',KEYS[3],unpack(ARGV,6))\n"
+    "redis.call('ZADD',KEYS[1],ARGV[4],ARGV[1])\n"
+    "redis.call('SADD',KEYS[2],ARGV[1])\n"
+    "redis.call('SADD','" RK_ACTIVE "',ARGV[1])\n"
+    "for i=2,4 do redis.call('EXPIRE',KEYS[i],ARGV[5]) end\n"
+    "return 0\n";
+
+/* Ends a queued job; its points not yet computed go with its stream.
+ * KEYS: hash, cells, seen, points stream.  ARGV: id, status, ttl_s,
+ * finished, field/value pairs...  Returns 1 if ended now, else 0. */
+static const char END_LUA[] =
+    "if redis.call('HGET',KEYS[1],'status')~='queued' then return 0 end\n"
+    "local c=redis.call('HGET',KEYS[1],'client')\n"
+    "redis.call('HSET',KEYS[1],'status',ARGV[2],'finished',ARGV[4])\n"
+    "if #ARGV>4 then redis.call('HSET',KEYS[1],unpack(ARGV,5)) end\n"
+    "for i=1,3 do redis.call('EXPIRE',KEYS[i],ARGV[3]) end\n"
+    "redis.call('DEL',KEYS[4])\n"
+    "redis.call('SREM','" RK_ACTIVE "',ARGV[1])\n"
+    "redis.call('SREM','" RK_PREFIX "client:'..c,ARGV[1])\n"
+    "return 1\n";
+
+/* DELETE of a job that has ended: forget it.  KEYS: hash, cells, seen,
+ * points stream (gone already, unless the record was odd), jobs zset.
+ * ARGV: id.  Returns 1 if it existed and had ended, 0 if it is
+ * queued (the caller ends it with END_LUA), -1 if unknown. */
+static const char FORGET_LUA[] =
+    "local s=redis.call('HGET',KEYS[1],'status')\n"
+    "if not s then return -1 end\n"
+    "if s=='queued' then return 0 end\n"
+    "redis.call('DEL',KEYS[1],KEYS[2],KEYS[3],KEYS[4])\n"
+    "redis.call('ZREM',KEYS[5],ARGV[1])\n"
+    "return 1\n";
+
+static void job_key(char *out, size_t n, const char *what, const char *id)
+{
+    snprintf(out, n, RK_PREFIX "%s:%s", what, id);
+}
+
+int redis_job_end(redis_conn *c, const redis_jobs_config *cfg, const char *id, const char *status,
+                  const api_error *err)
+{
+    char hash[RK_KEY_MAX], cells[RK_KEY_MAX], seen[RK_KEY_MAX], stream[RK_KEY_MAX], ttl[32], fin[32], est[16];
+    redis_job_key(hash, "job", id);
+    redis_job_key(cells, "cells", id);
+    redis_job_key(seen, "seen", id);
+    redis_job_key(stream, "points", id);
+    snprintf(ttl, sizeof ttl, "%.0f", ceil(cfg->ttl_s));
+    snprintf(fin, sizeof fin, "%.3f", redis_wall_s());
+    const char *argv[20] = {"EVAL", END_LUA, "4", hash, cells, seen, stream, id, status, ttl, fin};
+    int argc = 11;
+    if (err) {
+        snprintf(est, sizeof est, "%d", err->status);
+        const char *f[] = {"err_status", est, "err_code", err->code, "err_field", err->field,
+                           "err_msg", err->message};
+        for (int i = 0; i < 8; i++)
+            argv[argc++] = f[i];
+    }
+    redisReply *r = redis_conn_argv(c, argc, argv, NULL);
+    if (!r)
+        return -ENOTCONN;
+    int ended = redis_reply_is(r, REDIS_REPLY_INTEGER) && r->integer == 1;
+    if (redis_reply_is(r, REDIS_REPLY_ERROR)) { /* LOADING, BUSY, OOM...: not ended, say so */
+        fprintf(stderr, "mecanum-server: redis: ending job %s: %s\n", id, r->str);
+        ended = -EAGAIN;
+    }
+    freeReplyObject(r);
+    return ended;
+}
+
+/* ---- spec ---- */
+
+/* The sweep as a request sweep_decode takes back: axes as explicit values
+ * (cJSON prints each double so that it reads back the same). */
+static char *encode_spec(const sweep *s)
+{
+    cJSON *root = cJSON_CreateObject(), *params = cJSON_CreateArray();
+    char *text = NULL;
+    if (!root || !params || !cJSON_AddItemReferenceToObject(root, "base", s->base) ||
+        !cJSON_AddItemToObject(root, "parameters", params)) {
+        cJSON_Delete(params);
+        goto out;
+    }
+    for (int i = 0; i < s->nparams; i++) {
+        cJSON *p = cJSON_CreateObject();
+        cJSON *vals = cJSON_CreateDoubleArray(s->axis[i], (int)s->n[i]);
+        if (!cJSON_AddItemToArray(params, p) || !vals || !cJSON_AddStringToObject(p, "path", s->paths[i]) ||
+            !cJSON_AddItemToObject(p, "values", vals)) {
+            cJSON_Delete(vals);
+            goto out;
+        }
+    }
+    if (cJSON_AddStringToObject(root, "metric", sweep_metric_name(s->metric)))
+        text = cJSON_PrintUnformatted(root);
+out:
+    cJSON_Delete(root); /* the base is only referenced */
+    return text;
+}
+
+/* ---- submit ---- */
+
+/* Under req_lock: the record, atomically against the caps. */
+static int admit(redis_jobs *r, const sweep *s, const char *spec, const char *client, const char *id)
+{
+    char hash[RK_KEY_MAX], stream[RK_KEY_MAX], cset[FQ_KEY_MAX + 32], kept[16], per[16], now_s[32], exp_s[32],
+        pts[24], models[16], dl[32];
+    const double now = redis_wall_s();
+    redis_job_key(hash, "job", id);
+    redis_job_key(stream, "points", id);
+    job_key(cset, sizeof cset, "client", client);
+    snprintf(kept, sizeof kept, "%zu", r->cfg.max_kept);
+    snprintf(per, sizeof per, "%zu", r->cfg.max_per_client);
+    snprintf(now_s, sizeof now_s, "%.3f", now);
+    snprintf(exp_s, sizeof exp_s, "%.0f", ceil(r->cfg.deadline_s + r->cfg.ttl_s));
+    snprintf(pts, sizeof pts, "%zu", s->points);
+    snprintf(models, sizeof models, "%d", s->model_count - 1);
+    snprintf(dl, sizeof dl, "%.3f", now + r->cfg.deadline_s);
+    const char *argv[] = {"EVAL", ADMIT_LUA, "4", RK_JOBS, cset, hash, stream, id, kept, per, now_s, exp_s,
+                          "spec", spec, "client", client, "status", "queued", "points", pts, "done", "0",
+                          "models", models, "created", now_s, "deadline", dl};
+    redisReply *rep = redis_conn_argv(&r->req, (int)(sizeof argv / sizeof argv[0]), argv, NULL);
+    if (!rep)
+        return -ENOTCONN;
+    int rc = -EIO;
+    if (redis_reply_is(rep, REDIS_REPLY_INTEGER))
+        rc = rep->integer == 0 ? 0 : rep->integer == -1 ? -EDQUOT : -EAGAIN;
+    else if (redis_reply_is(rep, REDIS_REPLY_ERROR))
+        fprintf(stderr, "mecanum-server: redis: admitting a job: %s\n", rep->str);
+    freeReplyObject(rep);
+    return rc;
+}
+
+/* Under req_lock: one entry per point in the job's stream, pipelined in
+ * chunks.  NOMKSTREAM: a job ended meanwhile has no stream, and must not
+ * get one back without a group or an expiry. */
+static int enqueue_points(redis_jobs *r, const char *id, size_t points)
+{
+    enum { CHUNK = 512 };
+    char stream[RK_KEY_MAX];
+    redis_job_key(stream, "points", id);
+    for (size_t first = 0; first < points; first += CHUNK) {
+        const size_t n = points - first < CHUNK ? points - first : CHUNK;
+        for (size_t i = 0; i < n; i++) {
+            char k[24];
+            snprintf(k, sizeof k, "%zu", first + i);
+            const char *argv[] = {"XADD", stream, "NOMKSTREAM", "*", "j", id, "k", k};
+            if (redis_conn_append_argv(&r->req, 8, argv, NULL) != 0)
+                return -ENOTCONN;
+        }
+        int bad = 0;
+        for (size_t i = 0; i < n; i++) {
+            redisReply *rep = redis_conn_get_reply(&r->req);
+            if (!rep)
+                return -ENOTCONN;
+            bad |= !redis_reply_is(rep, REDIS_REPLY_STRING);
+            freeReplyObject(rep);
+        }
+        if (bad)
+            return -EIO;
+    }
+    return 0;
+}
+
+int redis_jobs_submit(redis_jobs *r, const sweep *s, const char *client, char *id)
+{
+    if (sweep_jobs_new_id(id) != 0)
+        return -EIO;
+    char *spec = encode_spec(s);
+    if (!spec)
+        return -ENOMEM;
+    pthread_mutex_lock(&r->req_lock);
+    int rc = admit(r, s, spec, client, id);
+    if (rc == 0) {
+        rc = enqueue_points(r, id, s->points);
+        if (rc != 0) { /* not all points are in: the job cannot finish */
+            api_error e;
+            api_error_set(&e, 503, "queue_unavailable", NULL, "Redis failed while the job's points were queued");
+            redis_job_end(&r->req, &r->cfg, id, "failed", &e);
+        }
+    }
+    if (rc == 0) { /* wakes the idle replicas; a lost wake costs them POLL_S */
+        redisReply *w = redis_conn_cmd(&r->req, "XADD " RK_SUBMITTED " MAXLEN ~ 64 * j %s", id);
+        if (w)
+            freeReplyObject(w);
+    }
+    pthread_mutex_unlock(&r->req_lock);
+    free(spec);
+    if (rc == 0) { /* and this one, should its dispatcher be busy rather than waiting in Redis */
+        pthread_mutex_lock(&r->lock);
+        r->kick = 1;
+        pthread_cond_signal(&r->wake);
+        pthread_mutex_unlock(&r->lock);
+    }
+    return rc;
+}
+
+/* ---- status ---- */
+
+static const char *const INFO_FIELDS[] = {"status", "points", "done", "created", "finished",
+                                          "err_status", "err_code", "err_field", "err_msg"};
+#define NINFO (sizeof INFO_FIELDS / sizeof INFO_FIELDS[0])
+
+static void copy_str(char *dst, size_t cap, const redisReply *v)
+{
+    dst[0] = '\0';
+    if (redis_reply_is(v, REDIS_REPLY_STRING))
+        snprintf(dst, cap, "%.*s", (int)v->len, v->str);
+}
+
+static double reply_double(const redisReply *v)
+{
+    return redis_reply_is(v, REDIS_REPLY_STRING) ? strtod(v->str, NULL) : 0;
+}
+
+static int parse_status(const char *s, sweep_job_status *out)
+{
+    static const struct { const char *name; sweep_job_status st; } map[] = {
+        {"queued", SWEEP_QUEUED}, {"done", SWEEP_DONE}, {"failed", SWEEP_FAILED}, {"cancelled", SWEEP_CANCELLED}};
+    for (size_t i = 0; i < sizeof map / sizeof map[0]; i++)
+        if (strcmp(s, map[i].name) == 0) {
+            *out = map[i].st;
+            return 0;
+        }
+    return -1;
+}
+
+/* Fills *info from an HMGET of INFO_FIELDS and the hash's PTTL (ms). */
+static int fill_info(const char *id, const redisReply *h, long long pttl_ms, sweep_job_info *info)
+{
+    memset(info, 0, sizeof *info);
+    snprintf(info->id, sizeof info->id, "%s", id);
+    char st[16];
+    copy_str(st, sizeof st, h->element[0]);
+    if (!st[0])
+        return -ENOENT;
+    if (parse_status(st, &info->status) != 0)
+        return -EIO;
+    info->points = (size_t)redis_reply_ll(h->element[1], 0);
+    info->points_done = (size_t)redis_reply_ll(h->element[2], 0);
+    if (info->status == SWEEP_QUEUED && info->points_done > 0)
+        info->status = SWEEP_RUNNING;
+    info->progress = info->points ? (double)info->points_done / (double)info->points : 1.0;
+    const int ended = info->status != SWEEP_QUEUED && info->status != SWEEP_RUNNING;
+    const double created = reply_double(h->element[3]);
+    info->elapsed_s = fmax(0, (ended ? reply_double(h->element[4]) : redis_wall_s()) - created);
+    info->expires_in_s = ended ? (pttl_ms > 0 ? (double)pttl_ms / 1000 : 0) : -1;
+    if (info->status == SWEEP_FAILED) {
+        info->error.status = (int)redis_reply_ll(h->element[5], 500);
+        copy_str(info->error.code, sizeof info->error.code, h->element[6]);
+        copy_str(info->error.field, sizeof info->error.field, h->element[7]);
+        copy_str(info->error.message, sizeof info->error.message, h->element[8]);
+    }
+    return 0;
+}
+
+/* Under req_lock. */
+static int read_info(redis_jobs *r, const char *id, sweep_job_info *info)
+{
+    char hash[RK_KEY_MAX];
+    redis_job_key(hash, "job", id);
+    const char *argv[2 + NINFO] = {"HMGET", hash};
+    for (size_t i = 0; i < NINFO; i++)
+        argv[2 + i] = INFO_FIELDS[i];
+    const char *pttl[] = {"PTTL", hash};
+    if (redis_conn_append_argv(&r->req, 2 + NINFO, argv, NULL) != 0 ||
+        redis_conn_append_argv(&r->req, 2, pttl, NULL) != 0)
+        return -ENOTCONN;
+    redisReply *h = redis_conn_get_reply(&r->req);
+    redisReply *t = h ? redis_conn_get_reply(&r->req) : NULL;
+    int rc = -ENOTCONN;
+    if (h && t)
+        rc = redis_reply_is(h, REDIS_REPLY_ARRAY) && h->elements == NINFO
+                 ? fill_info(id, h, redis_reply_ll(t, -1), info)
+                 : -EIO;
+    if (h)
+        freeReplyObject(h);
+    if (t)
+        freeReplyObject(t);
+    return rc;
+}
+
+int redis_jobs_info(redis_jobs *r, const char *id, sweep_job_info *info)
+{
+    pthread_mutex_lock(&r->req_lock);
+    int rc = read_info(r, id, info);
+    pthread_mutex_unlock(&r->req_lock);
+    return rc;
+}
+
+/* ---- result ---- */
+
+/* The grid from the packed cells, encoded as the in-memory job's result. */
+static int encode_result(redis_jobs *r, const redisReply *spec, const redisReply *cells, char **body,
+                         size_t *len)
+{
+    sweep sw;
+    api_error e;
+    if (!redis_reply_is(spec, REDIS_REPLY_STRING) ||
+        sweep_decode_trusted(spec->str, spec->len, &r->cfg.limits, r->cfg.max_points, &sw, &e) != 0)
+        return -EIO;
+    const size_t models = (size_t)(sw.model_count - 1);
+    int rc = -EIO;
+    if (redis_reply_is(cells, REDIS_REPLY_STRING) && cells->len == 8 * models * sw.points) {
+        for (size_t k = 0; k < sw.points; k++)
+            for (size_t m = 0; m < models; m++)
+                memcpy(&sw.grid[m * sw.points + k], cells->str + 8 * (k * models + m), 8);
+        outbuf b;
+        outbuf_init(&b, 0);
+        rc = sweep_write_json(&b, &sw) == 0 ? 0 : -ENOMEM;
+        if (rc == 0)
+            *body = outbuf_steal(&b, len);
+        else
+            outbuf_free(&b);
+    }
+    sweep_free(&sw);
+    return rc;
+}
+
+int redis_jobs_result(redis_jobs *r, const char *id, sweep_job_info *info, char **body, size_t *len)
+{
+    *body = NULL;
+    *len = 0;
+    char hash[RK_KEY_MAX], cells[RK_KEY_MAX];
+    redis_job_key(hash, "job", id);
+    redis_job_key(cells, "cells", id);
+    pthread_mutex_lock(&r->req_lock);
+    int rc = read_info(r, id, info);
+    redisReply *spec = NULL, *grid = NULL;
+    if (rc == 0 && info->status != SWEEP_DONE)
+        rc = -EBUSY;
+    if (rc == 0) {
+        spec = redis_conn_cmd(&r->req, "HGET %s spec", hash);
+        grid = spec ? redis_conn_cmd(&r->req, "GET %s", cells) : NULL;
+        rc = spec && grid ? 0 : -ENOTCONN;
+    }
+    pthread_mutex_unlock(&r->req_lock);
+    if (rc == 0)
+        rc = encode_result(r, spec, grid, body, len); /* decoding: no lock needed */
+    if (spec)
+        freeReplyObject(spec);
+    if (grid)
+        freeReplyObject(grid);
+    return rc;
+}
+
+/* ---- cancel ---- */
+
+int redis_jobs_cancel(redis_jobs *r, const char *id, sweep_job_info *info)
+{
+    char hash[RK_KEY_MAX], cells[RK_KEY_MAX], seen[RK_KEY_MAX], stream[RK_KEY_MAX];
+    redis_job_key(hash, "job", id);
+    redis_job_key(cells, "cells", id);
+    redis_job_key(seen, "seen", id);
+    redis_job_key(stream, "points", id);
+    pthread_mutex_lock(&r->req_lock);
+    int rc = read_info(r, id, info);
+    if (rc == 0) {
+        const char *argv[] = {"EVAL", FORGET_LUA, "5", hash, cells, seen, stream, RK_JOBS, id};
+        redisReply *rep = redis_conn_argv(&r->req, 9, argv, NULL);
+        const long long v = redis_reply_is(rep, REDIS_REPLY_INTEGER) ? rep->integer : -2;
+        rc = !rep ? -ENOTCONN : v == 1 ? 1 : v == -1 ? -ENOENT : v == 0 ? 0 : -EIO;
+        if (rep)
+            freeReplyObject(rep);
+        if (rc == 0) {
+            int ended = redis_job_end(&r->req, &r->cfg, id, "cancelled", NULL);
+            rc = ended < 0 ? -ENOTCONN : 0; /* the client retries, as when Redis is down */
+            if (rc == 0)
+                read_info(r, id, info);
+        }
+    }
+    pthread_mutex_unlock(&r->req_lock);
+    return rc;
+}
+
+/* ---- metrics and lifecycle ---- */
+
+void redis_jobs_write_metrics(redis_jobs *r, outbuf *b)
+{
+    size_t in_pool;
+    pthread_mutex_lock(&r->lock);
+    in_pool = r->in_pool;
+    pthread_mutex_unlock(&r->lock);
+    outbuf_printf(b,
+                  "# HELP mecanum_redis_up 1 while the connection to Redis works.\n"
+                  "# TYPE mecanum_redis_up gauge\n"
+                  "mecanum_redis_up{conn=\"dispatcher\"} %d\n"
+                  "mecanum_redis_up{conn=\"requests\"} %d\n"
+                  "# HELP mecanum_redis_reconnects_total Connections to Redis regained after a loss.\n"
+                  "# TYPE mecanum_redis_reconnects_total counter\n"
+                  "mecanum_redis_reconnects_total %lu\n"
+                  "# HELP mecanum_redis_points_computed_total Job points this replica computed and wrote.\n"
+                  "# TYPE mecanum_redis_points_computed_total counter\n"
+                  "mecanum_redis_points_computed_total %lu\n"
+                  "# HELP mecanum_redis_points_claimed_total Points taken over from an idle replica.\n"
+                  "# TYPE mecanum_redis_points_claimed_total counter\n"
+                  "mecanum_redis_points_claimed_total %lu\n"
+                  "# HELP mecanum_redis_points_skipped_total Points dropped because their job had ended.\n"
+                  "# TYPE mecanum_redis_points_skipped_total counter\n"
+                  "mecanum_redis_points_skipped_total %lu\n"
+                  "# HELP mecanum_redis_points_failed_total Points whose computation failed (each fails its job).\n"
+                  "# TYPE mecanum_redis_points_failed_total counter\n"
+                  "mecanum_redis_points_failed_total %lu\n"
+                  "# HELP mecanum_redis_job_ends_seen_total Jobs this replica was working on, seen ending elsewhere (done, cancelled, failed, expired).\n"
+                  "# TYPE mecanum_redis_job_ends_seen_total counter\n"
+                  "mecanum_redis_job_ends_seen_total %lu\n"
+                  "# HELP mecanum_redis_jobs_failed_total Jobs this replica ended as failed.\n"
+                  "# TYPE mecanum_redis_jobs_failed_total counter\n"
+                  "mecanum_redis_jobs_failed_total %lu\n"
+                  "# HELP mecanum_redis_points_running Job points in this replica's pool.\n"
+                  "# TYPE mecanum_redis_points_running gauge\n"
+                  "mecanum_redis_points_running %zu\n",
+                  atomic_load(&r->disp.up), atomic_load(&r->req.up),
+                  atomic_load(&r->disp.reconnects) + atomic_load(&r->req.reconnects), atomic_load(&r->computed),
+                  atomic_load(&r->claimed), atomic_load(&r->skipped), atomic_load(&r->failed_points),
+                  atomic_load(&r->cancels_seen),
+                  atomic_load(&r->failed_jobs), in_pool);
+}
+
+void redis_jobs_config_from(const server_config *c, redis_jobs_config *out)
+{
+    memset(out, 0, sizeof *out);
+    out->url = c->redis_url;
+    out->claim_after_s = c->redis_claim_after_s;
+    out->batch = c->workers > 4 ? c->workers : 4;
+    if (out->batch > REDIS_WRITE_MAX)
+        out->batch = REDIS_WRITE_MAX;
+    out->window = c->workers + out->batch;
+    out->limits = c->limits;
+    out->max_points = c->max_sweep_points;
+    out->max_per_client = c->client_sweeps;
+    out->max_kept = c->max_jobs;
+    out->ttl_s = c->job_ttl_s;
+    out->deadline_s = c->job_deadline_s;
+    unsigned short tag = 0;
+    if (getrandom(&tag, sizeof tag, 0) != (ssize_t)sizeof tag)
+        tag = (unsigned short)clock_mono_s();
+    snprintf(out->replica, sizeof out->replica, "%.100s-%ld-%04x", c->served_by, (long)getpid(), tag);
+}
+
+/* r's two locks and its condition variable: 0, or a pthread error with
+ * none of them left initialised. */
+static int sync_init(redis_jobs *r)
+{
+    int rc = pthread_mutex_init(&r->lock, NULL);
+    if (rc != 0)
+        return rc;
+    rc = pthread_mutex_init(&r->req_lock, NULL);
+    if (rc == 0) {
+        rc = clock_cond_init(&r->wake);
+        if (rc == 0)
+            return 0;
+        pthread_mutex_destroy(&r->req_lock);
+    }
+    pthread_mutex_destroy(&r->lock);
+    return rc;
+}
+
+int redis_jobs_create(pool *workers, const redis_jobs_config *cfg, redis_jobs **out)
+{
+    *out = NULL;
+    if (!workers || cfg->window == 0 || cfg->batch == 0 || cfg->claim_after_s <= 0)
+        return -EINVAL;
+    redis_jobs *r = calloc(1, sizeof *r);
+    if (!r)
+        return -ENOMEM;
+    r->cfg = *cfg;
+    r->workers = workers;
+    int rc = redis_resolver_new(cfg->url.host, &r->resolver);
+    if (rc != 0) {
+        free(r);
+        return rc;
+    }
+    redis_conn_init(&r->disp, &cfg->url, r->resolver, "dispatcher");
+    redis_conn_init(&r->req, &cfg->url, r->resolver, "requests");
+    snprintf(r->submitted_seen, sizeof r->submitted_seen, "0-0");
+    rc = sync_init(r);
+    if (rc != 0) { /* nothing connected yet: the connections hold nothing */
+        redis_resolver_free(r->resolver);
+        free(r);
+        return -rc;
+    }
+    redis_resolver_refresh(r->resolver, 0); /* the name's first lookup, off this thread */
+    rc = pthread_create(&r->thread, NULL, redis_dispatch_main, r);
+    if (rc != 0) {
+        redis_jobs_destroy(r);
+        return -rc;
+    }
+    r->thread_started = 1;
+    *out = r;
+    return 0;
+}
+
+void redis_jobs_stop(redis_jobs *r)
+{
+    if (!r)
+        return;
+    atomic_store(&r->stopping, 1);
+    pthread_mutex_lock(&r->lock);
+    pthread_cond_signal(&r->wake);
+    pthread_mutex_unlock(&r->lock);
+    if (r->thread_started)
+        pthread_join(r->thread, NULL);
+    r->thread_started = 0;
+}
+
+void redis_jobs_destroy(redis_jobs *r)
+{
+    if (!r)
+        return;
+    redis_jobs_stop(r);
+    redis_conn_close(&r->disp);
+    redis_conn_close(&r->req);
+    redis_resolver_free(r->resolver);
+    free(r->order);
+    pthread_cond_destroy(&r->wake);
+    pthread_mutex_destroy(&r->req_lock);
+    pthread_mutex_destroy(&r->lock);
+    free(r);
+}

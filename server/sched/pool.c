@@ -1,0 +1,361 @@
+/* pool.c - see pool.h for the threads, the order, the lock rule and ownership. */
+#include "pool.h"
+
+#include <errno.h>
+#include <math.h>
+#include <pthread.h>
+#include <stdatomic.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include "base/clock.h"
+#include "base/thread_name.h"
+#include "fair_queue.h"
+#include "model/invariant.h"
+
+/* Most a worker waits on the budget in one go, to notice shutdown. */
+#define BUDGET_SLICE_MS 200
+/* The drain rate forgets half of what it saw every this many busy seconds. */
+#define RATE_HALF_LIFE_S 5.0
+
+typedef struct batch {
+    fq_entry e; /* first: the fair queue hands us this pointer */
+    pool_item *first;
+    size_t n, left; /* items; items not yet returned */
+    double deadline;
+} batch;
+
+struct pool {
+    pthread_mutex_t lock;
+    pthread_cond_t has_work; /* an item became ready, a batch queued, a reservation ended, shutdown */
+    pthread_cond_t idle;     /* broadcast when queued + busy reaches 0 */
+    fair_queue *fq;          /* batches not started */
+    pool_item *ready, *ready_tail; /* items of started batches */
+    budget *budget;
+    size_t client_cap;
+    size_t queued, busy, capacity, nthreads;
+    int reserving; /* a worker is waiting on the budget */
+    batch *starting; /* the batch it waits for (popped, not ready), or NULL */
+    char starting_client[FQ_KEY_MAX + 1];
+    unsigned long long completed, rejected;
+    /* drain rate: decayed sums of finished batches, their cost, busy seconds */
+    double done_batches, done_cost, busy_s, busy_since;
+    atomic_int stopping;
+    pthread_t *threads;
+};
+
+/* Lock held: counts busy time for the drain rate. */
+static void account_busy(pool *p, double now)
+{
+    if (p->busy > 0)
+        p->busy_s += now - p->busy_since;
+    p->busy_since = now;
+    if (p->busy_s > 2 * RATE_HALF_LIFE_S) {
+        p->busy_s /= 2;
+        p->done_batches /= 2;
+        p->done_cost /= 2;
+    }
+}
+
+/* Lock held: the item returned; finishes its batch's accounting. */
+static void item_returned(pool *p, batch *b)
+{
+    account_busy(p, clock_mono_s());
+    p->busy--;
+    p->completed++;
+    if (--b->left == 0) {
+        p->done_batches += 1;
+        p->done_cost += (double)b->e.cost;
+        free(b);
+    }
+    if (p->busy == 0 && p->queued == 0)
+        pthread_cond_broadcast(&p->idle);
+}
+
+/* Lock held on entry and exit; released while waiting on the budget.
+ * Starts the next batch in fair order: reserves its cost, makes it ready. */
+static void start_batch(pool *p)
+{
+    batch *b = (batch *)fq_pop(p->fq, p->starting_client);
+    size_t got = 0;
+    if (p->budget && b->e.cost > 0) {
+        p->reserving = 1;
+        p->starting = b;
+        pthread_mutex_unlock(&p->lock);
+        for (;;) {
+            long ms = BUDGET_SLICE_MS;
+            if (b->deadline > 0)
+                ms = (long)fmin(ms, fmax(0, (b->deadline - clock_mono_s()) * 1e3));
+            if (budget_reserve(p->budget, b->e.cost, ms) == 0) {
+                got = b->e.cost;
+                break;
+            }
+            if ((b->deadline > 0 && clock_mono_s() >= b->deadline) || atomic_load(&p->stopping))
+                break; /* starts unreserved: its work answers "could not start in time" */
+        }
+        pthread_mutex_lock(&p->lock);
+        p->reserving = 0;
+        p->starting = NULL;
+    }
+    b->first->reserved = got;
+    pool_item *last = b->first;
+    while (last->next)
+        last = last->next;
+    if (p->ready_tail)
+        p->ready_tail->next = b->first;
+    else
+        p->ready = b->first;
+    p->ready_tail = last;
+    pthread_cond_broadcast(&p->has_work);
+}
+
+static void *worker_main(void *arg)
+{
+    thread_name_set("mecanum-worker");
+    pool *p = arg;
+    pthread_mutex_lock(&p->lock);
+    for (;;) {
+        while (!p->ready && (fq_length(p->fq) == 0 || p->reserving) && !atomic_load(&p->stopping))
+            pthread_cond_wait(&p->has_work, &p->lock);
+        if (!p->ready && fq_length(p->fq) > 0 && !p->reserving) {
+            start_batch(p);
+            continue;
+        }
+        if (!p->ready) {
+            if (fq_length(p->fq) == 0 && !p->reserving)
+                break; /* stopping and drained */
+            pthread_cond_wait(&p->has_work, &p->lock); /* another worker is reserving */
+            continue;
+        }
+        pool_item *it = p->ready;
+        p->ready = it->next;
+        if (!p->ready)
+            p->ready_tail = NULL;
+        batch *b = it->batch;
+        MS_INVARIANT(p->queued > 0);
+        p->queued--;
+        account_busy(p, clock_mono_s());
+        p->busy++;
+        pthread_mutex_unlock(&p->lock);
+
+        it->work(it); /* no lock held; `it` may be freed by now */
+
+        pthread_mutex_lock(&p->lock);
+        item_returned(p, b);
+    }
+    pthread_mutex_unlock(&p->lock);
+    return NULL;
+}
+
+/* The pool's lock and condition variables: 0, or a pthread error with
+ * none of them left initialised. */
+static int sync_init(pool *p)
+{
+    int rc = pthread_mutex_init(&p->lock, NULL);
+    if (rc != 0)
+        return rc;
+    rc = pthread_cond_init(&p->has_work, NULL);
+    if (rc == 0) {
+        rc = clock_cond_init(&p->idle); /* pool_wait_idle's timeout is monotonic */
+        if (rc == 0)
+            return 0;
+        pthread_cond_destroy(&p->has_work);
+    }
+    pthread_mutex_destroy(&p->lock);
+    return rc;
+}
+
+int pool_create(size_t workers, size_t capacity, pool **out)
+{
+    *out = NULL;
+    if (workers == 0 || capacity == 0)
+        return -EINVAL;
+    pool *p = calloc(1, sizeof *p);
+    if (!p)
+        return -ENOMEM;
+    p->threads = calloc(workers, sizeof *p->threads);
+    p->fq = fq_create((size_t)256 << 10); /* 256 KiB per turn: about one light request */
+    int rc = p->threads && p->fq ? sync_init(p) : ENOMEM;
+    if (rc != 0) {
+        fq_destroy(p->fq);
+        free(p->threads);
+        free(p);
+        return -rc;
+    }
+    p->capacity = capacity;
+    p->busy_since = clock_mono_s();
+    for (size_t i = 0; i < workers; i++) {
+        rc = pthread_create(&p->threads[i], NULL, worker_main, p);
+        if (rc != 0) {
+            p->nthreads = i;
+            pool_destroy(p);
+            return -rc;
+        }
+    }
+    p->nthreads = workers;
+    *out = p;
+    return 0;
+}
+
+void pool_attach_budget(pool *p, budget *b)
+{
+    pthread_mutex_lock(&p->lock);
+    p->budget = b;
+    pthread_mutex_unlock(&p->lock);
+}
+
+void pool_set_client_cap(pool *p, size_t batches)
+{
+    pthread_mutex_lock(&p->lock);
+    p->client_cap = batches;
+    pthread_mutex_unlock(&p->lock);
+}
+
+/* Lock held: why the batch cannot be queued now, or 0. */
+static int refusal(pool *p, const pool_batch_opts *o, size_t n)
+{
+    if (atomic_load(&p->stopping))
+        return -EPIPE;
+    if (p->budget && !budget_could_fit(p->budget, o->cost))
+        return -E2BIG;
+    if (p->capacity - p->queued < n)
+        return -EAGAIN;
+    if (p->client_cap) {
+        size_t waiting, cost;
+        fq_client_load(p->fq, o->client, &waiting, &cost);
+        if (waiting >= p->client_cap)
+            return -EDQUOT;
+    }
+    return 0;
+}
+
+int pool_submit_fair(pool *p, const pool_batch_opts *o, pool_item **items, size_t n)
+{
+    if (n == 0 || n > p->capacity)
+        return -EINVAL;
+    batch *b = malloc(sizeof *b);
+    if (!b)
+        return -ENOMEM;
+    *b = (batch){.e.cost = o->cost, .first = items[0], .n = n, .left = n, .deadline = o->deadline};
+    if (o->id)
+        snprintf(b->e.id, sizeof b->e.id, "%s", o->id);
+    for (size_t i = 0; i < n; i++) {
+        items[i]->next = i + 1 < n ? items[i + 1] : NULL;
+        items[i]->batch = b;
+        items[i]->reserved = 0;
+    }
+    pthread_mutex_lock(&p->lock);
+    int rc = refusal(p, o, n);
+    if (rc == 0)
+        rc = fq_push(p->fq, o->client, &b->e);
+    if (rc == 0) {
+        p->queued += n;
+        pthread_cond_signal(&p->has_work);
+    } else if (rc != -EPIPE && rc != -ENOMEM) {
+        p->rejected++;
+    }
+    pthread_mutex_unlock(&p->lock);
+    if (rc != 0)
+        free(b);
+    return rc;
+}
+
+int pool_submit_batch(pool *p, pool_item **items, size_t n)
+{
+    const pool_batch_opts o = {0};
+    return pool_submit_fair(p, &o, items, n);
+}
+
+int pool_submit(pool *p, pool_item *item)
+{
+    return pool_submit_batch(p, &item, 1);
+}
+
+double pool_estimate_wait(pool *p, const char *client)
+{
+    pthread_mutex_lock(&p->lock);
+    double rate = p->busy_s > 0 ? p->done_batches / p->busy_s : 0;
+    double ahead = (double)fq_entries_ahead(p->fq, client);
+    int idle = p->busy < p->nthreads && fq_length(p->fq) == 0;
+    pthread_mutex_unlock(&p->lock);
+    return idle || rate <= 0 ? 0 : ahead / rate;
+}
+
+int pool_request_place(pool *p, const char *client, const char *id, size_t *ahead, double *wait_s)
+{
+    char key[FQ_KEY_MAX + 1];
+    snprintf(key, sizeof key, "%s", client ? client : "");
+    pthread_mutex_lock(&p->lock);
+    const double rate = p->busy_s > 0 ? p->done_batches / p->busy_s : 0;
+    long place = fq_place(p->fq, key, id);
+    const int starting = p->starting != NULL;
+    if (place < 0 && starting && id && strcmp(p->starting->e.id, id) == 0 && strcmp(p->starting_client, key) == 0)
+        place = 0; /* popped, waiting for its memory: next to start */
+    else if (place >= 0 && starting)
+        place++;
+    pthread_mutex_unlock(&p->lock);
+    if (place < 0)
+        return 0;
+    *ahead = (size_t)place;
+    *wait_s = rate > 0 ? ((double)place + 1) / rate : 0;
+    return 1;
+}
+
+void pool_shutdown(pool *p)
+{
+    pthread_mutex_lock(&p->lock);
+    atomic_store(&p->stopping, 1);
+    pthread_cond_broadcast(&p->has_work);
+    pthread_mutex_unlock(&p->lock);
+}
+
+int pool_wait_idle(pool *p, long timeout_ms)
+{
+    struct timespec until;
+    clock_deadline_after_ms(&until, timeout_ms < 0 ? 0 : timeout_ms);
+    int rc = 0;
+    pthread_mutex_lock(&p->lock);
+    while (p->queued + p->busy > 0) {
+        if (timeout_ms < 0) {
+            pthread_cond_wait(&p->idle, &p->lock);
+        } else if (pthread_cond_timedwait(&p->idle, &p->lock, &until) == ETIMEDOUT) {
+            rc = p->queued + p->busy > 0 ? -ETIMEDOUT : 0;
+            break;
+        }
+    }
+    pthread_mutex_unlock(&p->lock);
+    return rc;
+}
+
+void pool_get_stats(pool *p, pool_stats *st)
+{
+    pthread_mutex_lock(&p->lock);
+    account_busy(p, clock_mono_s());
+    st->workers = p->nthreads;
+    st->capacity = p->capacity;
+    st->queued = p->queued;
+    st->waiting_batches = fq_length(p->fq);
+    st->busy = p->busy;
+    st->completed = p->completed;
+    st->rejected = p->rejected;
+    st->batches_per_s = p->busy_s > 0 ? p->done_batches / p->busy_s : 0;
+    st->cost_per_s = p->busy_s > 0 ? p->done_cost / p->busy_s : 0;
+    pthread_mutex_unlock(&p->lock);
+}
+
+void pool_destroy(pool *p)
+{
+    if (!p)
+        return;
+    pool_shutdown(p);
+    for (size_t i = 0; i < p->nthreads; i++)
+        pthread_join(p->threads[i], NULL);
+    pthread_cond_destroy(&p->idle);
+    pthread_cond_destroy(&p->has_work);
+    pthread_mutex_destroy(&p->lock);
+    fq_destroy(p->fq);
+    free(p->threads);
+    free(p);
+}
