@@ -1,6 +1,6 @@
 /*
  * request_cost.h - the bytes a decoded request will hold while it runs and
- * until its response is sent, for admission by cost (server/budget.h).
+ * until its response is sent, for admission by cost (server/sched/budget.h).
  *
  * Derived from the allocations themselves, not measured:
  *   solving, per model: its result (sim_result_bytes) and the solver's

@@ -6,7 +6,7 @@
  *    "progress": 0..1, "points", "points_done", "elapsed_s",
  *    ["expires_in_s"] (finished jobs), ["error": {code, message, field}] (failed)}
  *
- * The jobs themselves (threads, table, expiry) are server/sweep_jobs.h's.
+ * The jobs themselves (threads, table, expiry) are server/jobs/sweep_jobs.h's.
  */
 #ifndef MECANUM_SWEEP_JOB_H
 #define MECANUM_SWEEP_JOB_H

@@ -1,8 +1,8 @@
 /*
  * bench_gzip - what gzip costs and saves on the API's replies
- * (server/response_gzip.h): the Figure 4 exact run (torques (102), t_end
+ * (server/http/response_gzip.h): the Figure 4 exact run (torques (102), t_end
  * 10 s) at 1001 and 50001 samples, JSON and CSV as api_encode writes them,
- * compressed by gzip_compress (server/compress.c) at levels 1, 6 and 9.
+ * compressed by gzip_compress (server/base/compress.c) at levels 1, 6 and 9.
  * Per row: the body's size, the compressed size and ratio, the CPU time of
  * compressing (this thread's CPU clock, best of several passes, so other
  * processes on the machine slow it less than wall time) next to the CPU

@@ -12,7 +12,7 @@ x-app: &app
     MECANUM_GRACE: "10"
     # Docker's default address pools: the replicas are published only to
     # this compose network, whose peers are nginx (and our own containers),
-    # so its X-Forwarded-For names the client (server/client_addr.h).
+    # so its X-Forwarded-For names the client (server/http/client_addr.h).
     MECANUM_TRUSTED_PROXY: "172.16.0.0/12,192.168.0.0/16,10.0.0.0/8"
     # Sweep jobs live in Redis: any replica answers /api/v1/jobs/..., all
     # of them compute a job's points, and a job survives a replica's death.

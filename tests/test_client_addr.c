@@ -1,6 +1,6 @@
 /*
  * test_client_addr.c - the client identity used for fairness and the
- * per-client caps (server/client_addr.h): CIDR parsing, membership, and
+ * per-client caps (server/http/client_addr.h): CIDR parsing, membership, and
  * which address a request counts as, with and without a trusted proxy.
  * Expected values are written by hand from the addresses, not computed.
  */

@@ -1,5 +1,5 @@
 /*
- * Deficit round robin (server/fair_queue.h): expected orders worked out by
+ * Deficit round robin (server/sched/fair_queue.h): expected orders worked out by
  * hand from the algorithm's definition, and DRR's fairness bound on a long
  * random run: two clients that stay backlogged are served costs that differ
  * by less than quantum + 2 x the largest entry (Shreedhar & Varghese 1996,

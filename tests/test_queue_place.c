@@ -1,6 +1,6 @@
 /*
  * A waiting request's own place over real sockets (GET /api/v1/queue?id=,
- * server/queue_status.h): one worker held by a slow simulation; client A
+ * server/endpoints/queue_status.h): one worker held by a slow simulation; client A
  * queues a1 then a2, client B then b1 (clients told apart by
  * X-Forwarded-For behind --trusted-proxy 127.0.0.1).  Deficit round robin
  * serves a1, b1, a2 (B joins the round after A; each light request is

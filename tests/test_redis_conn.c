@@ -1,5 +1,5 @@
 /*
- * test_redis_conn.c - server/redis_conn.c connects through the resolver and
+ * test_redis_conn.c - server/jobs/redis/redis_conn.c connects through the resolver and
  * never looks a name up on the caller's thread.
  *
  * test_redis_resolve checks the resolver alone, and test_redis uses a host

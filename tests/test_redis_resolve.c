@@ -1,5 +1,5 @@
 /*
- * test_redis_resolve.c - server/redis_resolve.c: Redis's host name is
+ * test_redis_resolve.c - server/jobs/redis/redis_resolve.c: Redis's host name is
  * looked up off the caller's thread, and a lookup that hangs blocks nobody.
  *
  * The test links redis_resolve.c with -Wl,--wrap=getaddrinfo and

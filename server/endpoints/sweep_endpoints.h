@@ -3,7 +3,7 @@
  *
  * A sweep's body is decoded on a worker (it validates the base once per
  * axis value: too much for MHD's thread) which hands the sweep to
- * server/sweep_jobs.c.  A job (Prefer: respond-async, or more than
+ * server/jobs/sweep_jobs.c.  A job (Prefer: respond-async, or more than
  * sweep_sync_points points) is answered 202 + Location by that worker; a
  * synchronous sweep by the sweep dispatcher thread when its last point is
  * in.  Either completes the request through submit.h.  The jobs API is

@@ -22,14 +22,14 @@
  *     everything that needs no simulation, and for simulate/compare/sweep
  *     (and, with --redis, a job's result, rebuilt from Redis) suspends the
  *     connection and queues pool work (submit.h).
- *   - The pool's workers (server/pool.c) run sim_run() with no lock held.
+ *   - The pool's workers (server/sched/pool.c) run sim_run() with no lock held.
  *     The worker that finishes a request's last model encodes the response
  *     into a heap buffer (and gzips it if asked, response_gzip.h), then
  *     resumes the connection as its very last touch of the request; MHD's
  *     thread then queues that buffer.
- *   - The sweep dispatcher thread (server/sweep_jobs.c) completes
+ *   - The sweep dispatcher thread (server/jobs/sweep_jobs.c) completes
  *     synchronous sweeps the same way.
- *   - The connection watchdog (server/conn_guard.c) closes, by shutdown(2)
+ *   - The connection watchdog (server/http/conn_guard.c) closes, by shutdown(2)
  *     of their sockets, connections that break a timing or rate rule.
  *   - The caller's thread (main) starts and stops the server.
  *
