@@ -6,7 +6,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "invariant.h"
+#include "../model/invariant.h"
 #include "response.h"
 
 int api_run_model(const api_request *req, int i, sim_result *result, api_error *err)

@@ -41,7 +41,7 @@
 #include <nvector/nvector_serial.h>
 #include <sundials/sundials_context.h>
 
-#include "simulate.h"
+#include "sim_method.h"
 
 typedef struct integrator integrator;
 typedef int (*integrator_rhs)(realtype t, N_Vector y, N_Vector ydot, void *user);

@@ -47,27 +47,6 @@ double *sim_initial_ref(sim_initial *s, int i)
     }
 }
 
-static const char *const method_names[SIM_METHOD_COUNT] = {
-    [SIM_ADAMS] = "adams", [SIM_BDF] = "bdf", [SIM_ERK] = "erk",
-    [SIM_VERNER87] = "verner87", [SIM_AUTO] = "auto",
-};
-
-const char *sim_method_name(sim_method m)
-{
-    return (unsigned)m < SIM_METHOD_COUNT ? method_names[m] : NULL;
-}
-
-int sim_method_parse(const char *name, sim_method *m)
-{
-    for (int i = 0; i < SIM_METHOD_COUNT; i++) {
-        if (strcmp(name, method_names[i]) == 0) {
-            *m = (sim_method)i;
-            return 0;
-        }
-    }
-    return -EINVAL;
-}
-
 /* Measured (bench_solve auto, bench/README.md): an explicit method stopping
  * at each sample costs at least one step per sample, CVODE's Adams about
  * 0.15 us per sample on top of its steps.  At equal position error

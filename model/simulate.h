@@ -36,6 +36,7 @@
 #include "dynamics.h"
 #include "motor.h"
 #include "robot.h"
+#include "sim_method.h"
 #include "torque.h"
 
 #ifdef __cplusplus
@@ -55,19 +56,6 @@ typedef struct sim_initial {
 #define SIM_INITIAL_COUNT 6
 extern const char *const sim_initial_names[SIM_INITIAL_COUNT];
 double *sim_initial_ref(sim_initial *s, int i);
-
-typedef enum sim_method {
-    SIM_ADAMS = 0,
-    SIM_BDF,
-    SIM_ERK,      /* Verner 6(5) */
-    SIM_VERNER87, /* Verner 8(7) */
-    SIM_AUTO,     /* resolved by sim_method_resolve before the solve */
-    SIM_METHOD_COUNT
-} sim_method;
-/* Request name ("adams", "bdf", "erk", "verner87", "auto"); NULL if invalid. */
-const char *sim_method_name(sim_method m);
-/* Returns 0 and sets *m, or -EINVAL for an unknown name. */
-int sim_method_parse(const char *name, sim_method *m);
 
 typedef struct sim_solver {
     double rtol, atol;
