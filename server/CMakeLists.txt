@@ -50,13 +50,14 @@ mecanum_layer(mecanum_base SOURCES base/compress.c
               DEPS ZLIB::ZLIB)
 mecanum_layer(mecanum_pool SOURCES sched/pool.c sched/fair_queue.c sched/budget.c
               DEPS mecanum_base mecanum_model_api_symbols)
-mecanum_layer(mecanum_jobs SOURCES jobs/sweep_jobs.c
-              jobs/redis/redis_url.c jobs/redis/redis_resolve.c jobs/redis/redis_conn.c
-              jobs/redis/redis_jobs.c jobs/redis/redis_dispatch.c
-              DEPS mecanum_pool PkgConfig::HIREDIS)
+mecanum_layer(mecanum_jobs SOURCES jobs/sweep_jobs.c jobs/job_id.c
+              DEPS mecanum_pool)
+mecanum_layer(mecanum_redis_jobs SOURCES jobs/redis/redis_url.c jobs/redis/redis_resolve.c
+              jobs/redis/redis_conn.c jobs/redis/redis_jobs.c jobs/redis/redis_dispatch.c
+              DEPS mecanum_jobs PkgConfig::HIREDIS)
 mecanum_layer(mecanum_http SOURCES http/client_addr.c http/conn_guard.c http/replies.c http/request_body.c
               http/response_gzip.c http/static_files.c http/metrics.c http/config.c
-              DEPS mecanum_jobs PkgConfig::MHD mecanum_build_info)
+              DEPS mecanum_redis_jobs PkgConfig::MHD mecanum_build_info)
 mecanum_layer(mecanum_endpoints SOURCES endpoints/routes.c endpoints/simulations.c endpoints/sweep_endpoints.c
               endpoints/get_endpoints.c endpoints/queue_status.c endpoints/submit.c ${OPENAPI_C}
               DEPS mecanum_http)

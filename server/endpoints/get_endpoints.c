@@ -119,7 +119,7 @@ enum MHD_Result serve_get(request_state *rs, metrics_endpoint ep)
         size_t active, kept;
         sweep_jobs_counts(s->sweeps, &active, &kept);
         metrics_write_sweeps(&b, active, kept);
-        sweep_jobs_write_metrics(s->sweeps, &b);
+        job_store_write_metrics(&s->jobs, &b);
         metrics_write_connections(&b, conn_guard_open(s->guard));
         return send_buf(rs, 200, "text/plain; version=0.0.4; charset=utf-8", &b, NULL, NULL);
     }

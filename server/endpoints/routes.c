@@ -45,19 +45,6 @@ static const route *find_route(const char *url)
     return NULL;
 }
 
-int is_get_or_head(const char *method)
-{
-    return strcmp(method, MHD_HTTP_METHOD_GET) == 0 || strcmp(method, MHD_HTTP_METHOD_HEAD) == 0;
-}
-
-static int wants_csv(struct MHD_Connection *conn)
-{
-    const char *f = MHD_lookup_connection_value(conn, MHD_GET_ARGUMENT_KIND, "format");
-    if (f)
-        return strcmp(f, "csv") == 0;
-    const char *accept = MHD_lookup_connection_value(conn, MHD_HEADER_KIND, MHD_HTTP_HEADER_ACCEPT);
-    return accept && strstr(accept, "text/csv") != NULL;
-}
 
 static int content_type_ok(struct MHD_Connection *conn)
 {
@@ -139,8 +126,7 @@ static enum MHD_Result accept_post(request_state *rs, const route *rt, const cha
         return send_error(rs, 413, "body_too_large", "the request body is larger than the limit",
                           NULL, NULL);
     rs->is_post = 1;
-    rs->kind = rt->ep == EP_SIMULATE ? API_SIMULATE : API_COMPARE;
-    rs->format = wants_csv(conn) ? API_CSV : API_JSON;
+    rs->kind = rt->ep == EP_SIMULATE ? REQ_SIMULATE : rt->ep == EP_COMPARE ? REQ_COMPARE : REQ_SWEEP;
     response_gzip_wanted(rs);
     return MHD_YES; /* wait for the body */
 }
@@ -269,9 +255,18 @@ enum MHD_Result on_request(void *cls, struct MHD_Connection *conn, const char *u
     if (rs->too_large) /* the whole body was read: the connection stays usable */
         return send_error(rs, 413, "body_too_large", "the request body is larger than the limit",
                           NULL, NULL);
-    if (rs->is_post && !rs->decoded)
-        return rs->ep == EP_SWEEP ? start_sweep(rs) : start_simulation(rs);
-    if (rs->job_id[0] && !rs->decoded) /* a job's result, with --redis */
+    if (rs->work_started)
+        return MHD_YES;
+    switch (rs->kind) {
+    case REQ_SIMULATE:
+    case REQ_COMPARE:
+        return start_simulation(rs);
+    case REQ_SWEEP:
+        return start_sweep(rs);
+    case REQ_JOB_RESULT: /* a job's result, with --redis */
         return start_remote_result(rs);
+    case REQ_PLAIN:
+        break;
+    }
     return MHD_YES;
 }

@@ -20,6 +20,4 @@ enum MHD_Result on_request(void *cls, struct MHD_Connection *conn, const char *u
                            const char *method, const char *version, const char *upload_data,
                            size_t *upload_size, void **con_cls);
 
-int is_get_or_head(const char *method);
-
 #endif

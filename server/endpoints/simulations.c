@@ -15,49 +15,81 @@
 #include "http/response_gzip.h"
 #include "submit.h"
 
-static void inflight_link(server *s, request_state *rs)
+/* A simulate or compare request's own state (request_state.part). */
+struct simulation {
+    request_state *rs;
+    api_request req;
+    api_format format;
+    sim_result results[API_MAX_MODELS];
+    int rc[API_MAX_MODELS];
+    api_error errs[API_MAX_MODELS];
+    request_work work[API_MAX_MODELS];
+    atomic_int pending; /* models not finished */
+    atomic_int started; /* models begun */
+    struct simulation *next, *prev; /* the server's inflight list */
+};
+
+static void simulation_free(void *part)
+{
+    struct simulation *sim = part;
+    api_request_free(&sim->req);
+    api_results_free(sim->results, API_MAX_MODELS);
+    free(sim);
+}
+
+static int wants_csv(struct MHD_Connection *conn)
+{
+    const char *f = MHD_lookup_connection_value(conn, MHD_GET_ARGUMENT_KIND, "format");
+    if (f)
+        return strcmp(f, "csv") == 0;
+    const char *accept = MHD_lookup_connection_value(conn, MHD_HEADER_KIND, MHD_HTTP_HEADER_ACCEPT);
+    return accept && strstr(accept, "text/csv") != NULL;
+}
+
+static void inflight_link(server *s, struct simulation *sim)
 {
     pthread_mutex_lock(&s->inflight_lock);
-    rs->prev = NULL;
-    rs->next = s->inflight;
+    sim->prev = NULL;
+    sim->next = s->inflight;
     if (s->inflight)
-        s->inflight->prev = rs;
-    s->inflight = rs;
+        s->inflight->prev = sim;
+    s->inflight = sim;
     pthread_mutex_unlock(&s->inflight_lock);
 }
 
-static void inflight_unlink(server *s, request_state *rs)
+static void inflight_unlink(server *s, struct simulation *sim)
 {
     pthread_mutex_lock(&s->inflight_lock);
-    if (rs->prev)
-        rs->prev->next = rs->next;
+    if (sim->prev)
+        sim->prev->next = sim->next;
     else
-        s->inflight = rs->next;
-    if (rs->next)
-        rs->next->prev = rs->prev;
-    rs->next = rs->prev = NULL;
+        s->inflight = sim->next;
+    if (sim->next)
+        sim->next->prev = sim->prev;
+    sim->next = sim->prev = NULL;
     pthread_mutex_unlock(&s->inflight_lock);
 }
 
 void simulations_cancel_all(server *s)
 {
     pthread_mutex_lock(&s->inflight_lock);
-    for (request_state *rs = s->inflight; rs; rs = rs->next)
-        atomic_store(&rs->cancel, 1);
+    for (struct simulation *sim = s->inflight; sim; sim = sim->next)
+        atomic_store(&sim->rs->cancel, 1);
     pthread_mutex_unlock(&s->inflight_lock);
 }
 
 /* Runs on the worker that completed the request's last model. */
-static void finish_request(request_state *rs)
+static void finish_request(struct simulation *sim)
 {
+    request_state *rs = sim->rs;
     api_error err;
     int failed = 0;
-    for (int i = 0; i < rs->req.model_count && !failed; i++)
-        if (rs->rc[i] != 0) {
-            err = rs->errs[i];
+    for (int i = 0; i < sim->req.model_count && !failed; i++)
+        if (sim->rc[i] != 0) {
+            err = sim->errs[i];
             failed = 1;
         }
-    if (!failed && api_encode(&rs->req, rs->results, rs->format, &rs->resp) != 0) {
+    if (!failed && api_encode(&sim->req, sim->results, sim->format, &rs->resp) != 0) {
         api_error_set(&err, 500, "internal", NULL, "out of memory while encoding the response");
         failed = 1;
     }
@@ -76,9 +108,9 @@ static void finish_request(request_state *rs)
         if (api_encode_error(&err, &rs->resp) != 0)
             rs->resp.status = 500; /* body stays NULL: MHD thread sends a bare 500 */
     }
-    api_results_free(rs->results, API_MAX_MODELS);
+    api_results_free(sim->results, API_MAX_MODELS);
     /* results, states and divergence are gone: only the response is held now */
-    size_t solved = api_request_solve_bytes(&rs->req);
+    size_t solved = api_request_solve_bytes(&sim->req);
     if (solved > rs->reserved)
         solved = rs->reserved;
     budget_release(rs->srv->budget, solved);
@@ -88,81 +120,96 @@ static void finish_request(request_state *rs)
         rs->resp_header = "Retry-After";
         snprintf(rs->resp_header_value, sizeof rs->resp_header_value, "%u", retry_after_s(rs));
     }
-    inflight_unlink(rs->srv, rs);
+    inflight_unlink(rs->srv, sim);
     complete_async(rs);
 }
 
-/* Model i of rs within what is left of the request's deadline.  Returns
- * the model's rc with rs->errs[i] filled on failure. */
-static int run_model_in_time(request_state *rs, int i)
+/* Model i within what is left of the request's deadline.  Returns the
+ * model's rc with sim->errs[i] filled on failure. */
+static int run_model_in_time(struct simulation *sim, int i)
 {
+    const request_state *rs = sim->rs;
     const double now = clock_mono_s();
-    const int first = atomic_fetch_add(&rs->started, 1) == 0;
+    const int first = atomic_fetch_add(&sim->started, 1) == 0;
     if (rs->deadline > 0 && now >= rs->deadline) {
         if (first)
-            api_error_set(&rs->errs[i], 503, "busy", NULL,
+            api_error_set(&sim->errs[i], 503, "busy", NULL,
                           "waited %.1f s in the queue, past the request's deadline of %g s; retry later",
                           now - rs->t0, rs->srv->cfg.limits.deadline_s);
         else
-            api_error_set(&rs->errs[i], 504, "deadline_exceeded", NULL,
+            api_error_set(&sim->errs[i], 504, "deadline_exceeded", NULL,
                           "the request's deadline of %g s passed before model %s started",
-                          rs->srv->cfg.limits.deadline_s, dyn_model_name(rs->req.models[i]));
+                          rs->srv->cfg.limits.deadline_s, dyn_model_name(sim->req.models[i]));
         return -ETIMEDOUT;
     }
     /* a shallow copy: each model gets the time left, the rest is shared read-only */
-    api_request mine = rs->req;
+    api_request mine = sim->req;
     if (rs->deadline > 0)
         mine.sim.solver.max_wall_s = rs->deadline - now;
-    return api_run_model(&mine, i, &rs->results[i], &rs->errs[i]);
+    return api_run_model(&mine, i, &sim->results[i], &sim->errs[i]);
 }
 
-static void job_work(pool_item *item)
+static void model_work(pool_item *item)
 {
-    job *j = (job *)item;
-    request_state *rs = j->rs;
-    const int i = j->index;
+    request_work *w = (request_work *)item;
+    request_state *rs = w->rs;
+    struct simulation *sim = rs->part;
+    const int i = w->index;
     if (item->reserved)
         rs->reserved = item->reserved; /* only the batch's first item carries it */
     const double t0 = clock_mono_s();
-    rs->rc[i] = run_model_in_time(rs, i);
+    sim->rc[i] = run_model_in_time(sim, i);
     /* a failed model's results are empty: its wall time is measured here,
      * so a run cut by the deadline counts as the time it took */
-    const double wall = rs->rc[i] == 0 ? rs->results[i].stats.wall_seconds : clock_mono_s() - t0;
-    metrics_observe_simulation(wall, rs->results[i].stats.steps);
-    int before = atomic_fetch_sub_explicit(&rs->pending, 1, memory_order_acq_rel);
+    const double wall = sim->rc[i] == 0 ? sim->results[i].stats.wall_seconds : clock_mono_s() - t0;
+    metrics_observe_simulation(wall, sim->results[i].stats.steps);
+    int before = atomic_fetch_sub_explicit(&sim->pending, 1, memory_order_acq_rel);
     MS_INVARIANT(before >= 1); /* one decrement per model started */
     if (before == 1)
-        finish_request(rs);
+        finish_request(sim);
+}
+
+/* The request's part, attached to rs so that on_completed frees it; NULL
+ * when out of memory. */
+static struct simulation *simulation_new(request_state *rs)
+{
+    struct simulation *sim = calloc(1, sizeof *sim);
+    if (!sim)
+        return NULL;
+    sim->rs = rs;
+    sim->format = wants_csv(rs->conn) ? API_CSV : API_JSON;
+    rs->part = sim;
+    rs->free_part = simulation_free;
+    return sim;
 }
 
 enum MHD_Result start_simulation(request_state *rs)
 {
     server *s = rs->srv;
+    rs->work_started = 1;
+    struct simulation *sim = simulation_new(rs);
+    if (!sim)
+        return send_error(rs, 503, "busy", "the server is out of memory; retry", "Retry-After", "2");
     api_error err;
-    if (api_request_decode(rs->body ? rs->body : "", rs->len, rs->kind, &s->cfg.limits, &rs->req,
-                           &err) != 0) {
-        rs->decoded = 1;
+    const api_kind kind = rs->kind == REQ_SIMULATE ? API_SIMULATE : API_COMPARE;
+    if (api_request_decode(rs->body ? rs->body : "", rs->len, kind, &s->cfg.limits, &sim->req, &err) != 0)
         return send_api_error(rs, &err);
-    }
-    rs->decoded = 1;
     body_release(rs); /* not needed any more: bound memory per request */
     if (atomic_load(&s->shutting_down))
         return send_error(rs, 503, "shutting_down", "the server is shutting down", "Retry-After", "5");
-    rs->req.sim.solver.cancel = &rs->cancel;
-    rs->cost = api_request_cost_bytes(&rs->req);
-    const int n = rs->req.model_count;
+    sim->req.sim.solver.cancel = &rs->cancel;
+    rs->cost = api_request_cost_bytes(&sim->req);
+    const int n = sim->req.model_count;
     pool_item *items[API_MAX_MODELS];
     for (int i = 0; i < n; i++) {
-        rs->jobs[i].item.work = job_work;
-        rs->jobs[i].rs = rs;
-        rs->jobs[i].index = i;
-        items[i] = &rs->jobs[i].item;
+        sim->work[i] = (request_work){.item.work = model_work, .rs = rs, .index = i};
+        items[i] = &sim->work[i].item;
     }
-    atomic_store(&rs->pending, n);
-    inflight_link(s, rs);
+    atomic_store(&sim->pending, n);
+    inflight_link(s, sim);
     int rc = submit_and_suspend(rs, items, (size_t)n);
     if (rc != 0) {
-        inflight_unlink(s, rs);
+        inflight_unlink(s, sim);
         return refuse_full(rs, rc);
     }
     return MHD_YES;

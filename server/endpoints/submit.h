@@ -18,6 +18,15 @@
 
 #include "http/server_state.h"
 
+/* One unit of pool work for a request: a model of a simulation, the
+ * decoding of a sweep, a job result's rebuild.  The pool hands `item` back
+ * to its work function, which casts it to this. */
+typedef struct request_work {
+    pool_item item; /* first */
+    request_state *rs;
+    int index;      /* which model, for a simulation */
+} request_work;
+
 /*
  * On MHD's thread: queues items[0..n-1] (all or none) as one batch of
  * rs->cost bytes for rs->client in the pool's fair queue, and suspends rs's

@@ -10,8 +10,21 @@
 #include "http/replies.h"
 #include "http/request_body.h"
 #include "http/response_gzip.h"
-#include "routes.h"
+#include "jobs/job_id.h"
 #include "submit.h"
+
+/* A POST sweep's own state (request_state.part): its decode on a worker. */
+struct sweep_request {
+    request_work work;
+    int prefer_async; /* sent with Prefer: respond-async */
+};
+
+/* With a store whose results are work (--redis): the job whose result a
+ * worker rebuilds (request_state.part). */
+struct job_result_request {
+    request_work work;
+    char job_id[SWEEP_JOB_ID_LEN + 1];
+};
 
 /* Runs on the sweep dispatcher thread when a synchronous sweep finished. */
 static void on_sweep_done(void *ctx, int status, char *body, size_t len, unsigned retry_after_s)
@@ -58,8 +71,8 @@ static void set_error_resp(request_state *rs, const api_error *e, const char *re
  */
 static void sweep_start_work(pool_item *item)
 {
-    job *j = (job *)item;
-    request_state *rs = j->rs;
+    request_state *rs = ((request_work *)item)->rs;
+    const struct sweep_request *sr = rs->part;
     server *s = rs->srv;
     api_error err;
     sweep sw;
@@ -71,8 +84,9 @@ static void sweep_start_work(pool_item *item)
         return;
     }
     char id[SWEEP_JOB_ID_LEN + 1];
-    const int async = rs->prefer_async || sw.points > s->cfg.sweep_sync_points;
-    rc = sweep_jobs_submit(s->sweeps, &sw, rs->client.text, async ? NULL : on_sweep_done, rs, &rs->cancel, id);
+    const int async = sr->prefer_async || sw.points > s->cfg.sweep_sync_points;
+    rc = async ? job_store_submit(&s->jobs, &sw, rs->client.text, id)
+               : sweep_jobs_submit(s->sweeps, &sw, rs->client.text, on_sweep_done, rs, &rs->cancel, NULL);
     if (rc != 0) {
         sweep_free(&sw);
         metrics_count_rejected();
@@ -101,7 +115,7 @@ static void sweep_start_work(pool_item *item)
     sweep_job_info info;
     outbuf b;
     outbuf_init(&b, 0);
-    if (sweep_jobs_info(s->sweeps, id, &info) == 0)
+    if (job_store_info(&s->jobs, id, &info) == 0)
         sweep_job_info_write_json(&b, &info);
     else /* expired already: cannot happen with ttl >= 1 s, but say so */
         outbuf_printf(&b, "{\"id\":\"%s\"}", id);
@@ -113,36 +127,41 @@ static void sweep_start_work(pool_item *item)
     complete_async(rs);
 }
 
-/* One pool item for rs (its jobs[0]) running `work`; suspends rs, or
- * answers the refusal. */
-static enum MHD_Result submit_one(request_state *rs, void (*work)(pool_item *))
+/* One pool item w for rs running `work`; suspends rs, or answers the
+ * refusal. */
+static enum MHD_Result submit_one(request_state *rs, request_work *w, void (*work)(pool_item *))
 {
-    rs->jobs[0].item.work = work;
-    rs->jobs[0].rs = rs;
-    rs->jobs[0].index = 0;
-    pool_item *item = &rs->jobs[0].item;
+    *w = (request_work){.item.work = work, .rs = rs};
+    pool_item *item = &w->item;
     int rc = submit_and_suspend(rs, &item, 1);
     return rc != 0 ? refuse_full(rs, rc) : MHD_YES;
+}
+
+/* Attaches a part of `size` bytes to rs, freed with it; NULL when out of memory. */
+static void *attach_part(request_state *rs, size_t size)
+{
+    rs->part = calloc(1, size);
+    if (rs->part)
+        rs->free_part = free;
+    return rs->part;
+}
+
+static enum MHD_Result out_of_memory(request_state *rs)
+{
+    return send_error(rs, 503, "busy", "the server is out of memory; retry", "Retry-After", "2");
 }
 
 enum MHD_Result start_sweep(request_state *rs)
 {
     server *s = rs->srv;
-    rs->decoded = 1;
+    rs->work_started = 1;
     if (atomic_load(&s->shutting_down))
         return send_error(rs, 503, "shutting_down", "the server is shutting down", "Retry-After", "5");
-    rs->prefer_async = prefers_async(rs->conn);
-    return submit_one(rs, sweep_start_work);
-}
-
-static int is_job_id(const char *p, size_t n)
-{
-    if (n != SWEEP_JOB_ID_LEN)
-        return 0;
-    for (size_t i = 0; i < n; i++)
-        if (!((p[i] >= '0' && p[i] <= '9') || (p[i] >= 'a' && p[i] <= 'f')))
-            return 0;
-    return 1;
+    struct sweep_request *sr = attach_part(rs, sizeof *sr);
+    if (!sr)
+        return out_of_memory(rs);
+    sr->prefer_async = prefers_async(rs->conn);
+    return submit_one(rs, &sr->work, sweep_start_work);
 }
 
 /* --redis: Redis unreachable (503, retry) or a record that makes no sense (500). */
@@ -154,7 +173,7 @@ static enum MHD_Result queue_unavailable(request_state *rs, int rc)
                       "Retry-After", "2");
 }
 
-/* Why a job's result cannot be given: rc from sweep_jobs_result (not 0). */
+/* Why a job's result cannot be given: rc from job_store_result (not 0). */
 static void result_error(int rc, const sweep_job_info *info, const char *key, api_error *e)
 {
     if (rc == -ENOENT)
@@ -182,7 +201,8 @@ static void result_error(int rc, const sweep_job_info *info, const char *key, ap
  */
 static void remote_result_work(pool_item *item)
 {
-    request_state *rs = ((job *)item)->rs;
+    request_state *rs = ((request_work *)item)->rs;
+    const struct job_result_request *jr = rs->part;
     sweep_job_info info = {0}; /* read only for -EBUSY, which fills it */
     char *body = NULL;
     size_t len = 0;
@@ -194,7 +214,7 @@ static void remote_result_work(pool_item *item)
         complete_async(rs);
         return;
     }
-    int rc = sweep_jobs_result(rs->srv->sweeps, rs->job_id, &info, 0, &body, &len, &gzipped);
+    int rc = job_store_result(&rs->srv->jobs, jr->job_id, &info, 0, &body, &len, &gzipped);
     if (rc == 0) {
         rs->resp.status = 200;
         rs->resp.content_type = "application/json";
@@ -203,7 +223,7 @@ static void remote_result_work(pool_item *item)
         response_gzip_apply(rs);
     } else {
         api_error e;
-        result_error(rc, &info, rs->job_id, &e);
+        result_error(rc, &info, jr->job_id, &e);
         set_error_resp(rs, &e, e.status == 503 ? "2" : NULL);
     }
     complete_async(rs);
@@ -211,23 +231,28 @@ static void remote_result_work(pool_item *item)
 
 enum MHD_Result start_remote_result(request_state *rs)
 {
-    rs->decoded = 1;
-    return submit_one(rs, remote_result_work);
+    rs->work_started = 1;
+    struct job_result_request *jr = rs->part;
+    return submit_one(rs, &jr->work, remote_result_work);
 }
 
 static enum MHD_Result serve_result(request_state *rs, const char *key)
 {
     server *s = rs->srv;
     response_gzip_wanted(rs);
-    if (sweep_jobs_in_redis(s->sweeps)) {
+    if (job_store_result_is_work(&s->jobs)) {
         /* not from this first callback: see start_remote_result */
-        snprintf(rs->job_id, sizeof rs->job_id, "%s", key);
+        struct job_result_request *jr = attach_part(rs, sizeof *jr);
+        if (!jr)
+            return out_of_memory(rs);
+        snprintf(jr->job_id, sizeof jr->job_id, "%s", key);
+        rs->kind = REQ_JOB_RESULT;
         return MHD_YES;
     }
     sweep_job_info info = {0};
     char *body;
     size_t len;
-    int rc = sweep_jobs_result(s->sweeps, key, &info, rs->gzip_ok, &body, &len, &rs->gzipped);
+    int rc = job_store_result(&s->jobs, key, &info, rs->gzip_ok, &body, &len, &rs->gzipped);
     if (rc == 0)
         return send_owned(rs, 200, "application/json", body, len, NULL, NULL);
     api_error e;
@@ -243,7 +268,7 @@ enum MHD_Result serve_job(request_state *rs, const char *id, const char *method)
     size_t n = strcspn(id, "/");
     const char *rest = id + n;
     const int result = strcmp(rest, "/result") == 0;
-    if (!is_job_id(id, n) || (*rest && !result))
+    if (!job_id_valid(id, n) || (*rest && !result))
         return send_error(rs, 404, "not_found", "no such job (ids are 32 hex digits)", NULL, NULL);
     char key[SWEEP_JOB_ID_LEN + 1];
     memcpy(key, id, n);
@@ -256,7 +281,7 @@ enum MHD_Result serve_job(request_state *rs, const char *id, const char *method)
     if (result)
         return serve_result(rs, key);
     sweep_job_info info;
-    int rc = del ? sweep_jobs_cancel(s->sweeps, key, &info) : sweep_jobs_info(s->sweeps, key, &info);
+    int rc = del ? job_store_cancel(&s->jobs, key, &info) : job_store_info(&s->jobs, key, &info);
     if (rc == -ENOENT)
         return send_error(rs, 404, "not_found", "no such job (unknown, expired or deleted)", NULL, NULL);
     if (rc == -ENOTCONN || rc == -EIO)

@@ -21,7 +21,7 @@ enum MHD_Result start_sweep(request_state *rs);
 
 /* GET|HEAD|DELETE /api/v1/jobs/{id}, GET|HEAD /api/v1/jobs/{id}/result;
  * `id` is the URL after "/api/v1/jobs/".  With --redis, a result request
- * only notes its job (rs->job_id) here, in the request's first callback. */
+ * only notes its job (its part) here, in the request's first callback. */
 enum MHD_Result serve_job(request_state *rs, const char *id, const char *method);
 
 /* On MHD's thread, in a callback after the first (routes.c), for a result

@@ -9,13 +9,13 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <sys/random.h>
 #include <time.h>
 
 #include "api/handler.h"
 #include "base/clock.h"
 #include "base/thread_name.h"
 #include "base/compress.h"
+#include "job_id.h"
 
 /* How long the dispatcher waits before retrying a pool whose queue was full. */
 #define RETRY_NS 5000000L
@@ -78,7 +78,6 @@ struct sweep_jobs {
     unsigned long long events; /* bumped with every wake signal: none is lost
                                 * while the dispatcher has the lock released */
     int stopping;
-    redis_jobs *remote;    /* --redis: where asynchronous jobs live; else NULL */
 };
 
 static int is_async(const sweep_job *j)
@@ -458,24 +457,7 @@ int sweep_jobs_create(pool *workers, const sweep_jobs_config *cfg, sweep_jobs **
         return -rc;
     }
     m->thread_started = 1;
-    if (cfg->redis) {
-        rc = redis_jobs_create(workers, cfg->redis, &m->remote);
-        if (rc != 0) {
-            sweep_jobs_destroy(m);
-            return rc;
-        }
-    }
     *out = m;
-    return 0;
-}
-
-int sweep_jobs_new_id(char *id)
-{
-    unsigned char r[SWEEP_JOB_ID_LEN / 2];
-    if (getrandom(r, sizeof r, 0) != (ssize_t)sizeof r)
-        return -EIO;
-    for (size_t i = 0; i < sizeof r; i++)
-        snprintf(id + 2 * i, 3, "%02x", r[i]);
     return 0;
 }
 
@@ -531,12 +513,6 @@ static int submit_refusal(sweep_jobs *m, int async, const char *client)
 int sweep_jobs_submit(sweep_jobs *m, sweep *s, const char *client, sweep_done_fn done, void *ctx,
                       const atomic_int *abandon, char *id)
 {
-    if (!done && m->remote) {
-        int rc = redis_jobs_submit(m->remote, s, client ? client : "", id);
-        if (rc == 0)
-            sweep_free(s); /* Redis has its spec: the replicas decode their own */
-        return rc;
-    }
     sweep_job *j = calloc(1, sizeof *j);
     if (!j)
         return -ENOMEM;
@@ -545,7 +521,7 @@ int sweep_jobs_submit(sweep_jobs *m, sweep *s, const char *client, sweep_done_fn
     j->done_fn = done;
     j->ctx = ctx;
     j->abandon = done ? abandon : NULL;
-    if (is_async(j) && sweep_jobs_new_id(j->id) != 0) {
+    if (is_async(j) && job_id_new(j->id) != 0) {
         free(j);
         return -EIO;
     }
@@ -603,8 +579,6 @@ static void fill_info(const sweep_job *j, sweep_job_info *info)
 
 int sweep_jobs_info(sweep_jobs *m, const char *id, sweep_job_info *info)
 {
-    if (m->remote)
-        return redis_jobs_info(m->remote, id, info);
     pthread_mutex_lock(&m->lock);
     sweep_job *j = find(m, id);
     if (j)
@@ -613,17 +587,10 @@ int sweep_jobs_info(sweep_jobs *m, const char *id, sweep_job_info *info)
     return j ? 0 : -ENOENT;
 }
 
-int sweep_jobs_in_redis(const sweep_jobs *m)
-{
-    return m->remote != NULL;
-}
-
 int sweep_jobs_result(sweep_jobs *m, const char *id, sweep_job_info *info, int gzip_ok, char **body,
                       size_t *len, int *gzipped)
 {
     *gzipped = 0;
-    if (m->remote)
-        return redis_jobs_result(m->remote, id, info, body, len);
     *body = NULL;
     *len = 0;
     int rc = -ENOENT;
@@ -651,8 +618,6 @@ int sweep_jobs_result(sweep_jobs *m, const char *id, sweep_job_info *info, int g
 
 int sweep_jobs_cancel(sweep_jobs *m, const char *id, sweep_job_info *info)
 {
-    if (m->remote)
-        return redis_jobs_cancel(m->remote, id, info);
     int rc = -ENOENT;
     pthread_mutex_lock(&m->lock);
     sweep_job *j = find(m, id);
@@ -683,15 +648,8 @@ void sweep_jobs_counts(sweep_jobs *m, size_t *active, size_t *kept)
     pthread_mutex_unlock(&m->lock);
 }
 
-void sweep_jobs_write_metrics(sweep_jobs *m, outbuf *b)
-{
-    if (m->remote)
-        redis_jobs_write_metrics(m->remote, b);
-}
-
 void sweep_jobs_stop(sweep_jobs *m)
 {
-    redis_jobs_stop(m->remote);
     pthread_mutex_lock(&m->lock);
     m->stopping = 1;
     for (sweep_job *j = m->jobs; j; j = j->next_job)
@@ -710,7 +668,6 @@ void sweep_jobs_destroy(sweep_jobs *m)
     if (!m)
         return;
     sweep_jobs_stop(m);
-    redis_jobs_destroy(m->remote);
     while (m->jobs) {
         sweep_job *j = m->jobs;
         m->jobs = j->next_job;
@@ -719,4 +676,43 @@ void sweep_jobs_destroy(sweep_jobs *m)
     pthread_cond_destroy(&m->wake);
     pthread_mutex_destroy(&m->lock);
     free(m);
+}
+
+/* The memory store of job_store.h: asynchronous jobs in this engine. */
+static int store_submit(void *impl, sweep *s, const char *client, char *id)
+{
+    return sweep_jobs_submit(impl, s, client, NULL, NULL, NULL, id);
+}
+static int store_info(void *impl, const char *id, sweep_job_info *info)
+{
+    return sweep_jobs_info(impl, id, info);
+}
+static int store_result(void *impl, const char *id, sweep_job_info *info, int gzip_ok, char **body,
+                        size_t *len, int *gzipped)
+{
+    return sweep_jobs_result(impl, id, info, gzip_ok, body, len, gzipped);
+}
+static int store_cancel(void *impl, const char *id, sweep_job_info *info)
+{
+    return sweep_jobs_cancel(impl, id, info);
+}
+static void store_no_metrics(void *impl, outbuf *b)
+{
+    (void)impl, (void)b; /* the engine's gauges are the server's (sweep_jobs_counts) */
+}
+static void store_not_owned(void *impl)
+{
+    (void)impl; /* the server stops and destroys the engine itself */
+}
+
+static const job_store_ops memory_store_ops = {
+    .name = "memory", .result_is_work = 0,
+    .submit = store_submit, .info = store_info, .result = store_result, .cancel = store_cancel,
+    .write_metrics = store_no_metrics, .stop = store_not_owned, .destroy = store_not_owned,
+};
+
+void sweep_jobs_store(sweep_jobs *m, job_store *out)
+{
+    out->ops = &memory_store_ops;
+    out->impl = m;
 }

@@ -35,11 +35,9 @@
  * after it finished) or is deleted; jobs live in memory only and are lost
  * when the server restarts.
  *
- * With a Redis URL in the config (--redis), asynchronous jobs live in Redis
- * instead and every replica sharing it computes their points (redis_jobs.h):
- * submit, info, result and cancel of a job are forwarded there, may fail
- * with -ENOTCONN while Redis is unreachable, and the caps on jobs (per
- * client, kept) hold cluster-wide.  Synchronous sweeps stay here.
+ * As a job store (job_store.h, sweep_jobs_store) it is the "memory" one.
+ * With --redis the server uses the Redis store (redis/redis_jobs.h) for
+ * jobs instead, and this engine runs synchronous sweeps only.
  */
 #ifndef MECANUM_SWEEP_JOBS_H
 #define MECANUM_SWEEP_JOBS_H
@@ -53,7 +51,7 @@
 #include "api/sweep_job.h"
 #include "sched/fair_queue.h"
 #include "sched/pool.h"
-#include "jobs/redis/redis_jobs.h"
+#include "job_store.h"
 
 typedef struct sweep_jobs sweep_jobs;
 
@@ -68,7 +66,6 @@ typedef struct sweep_jobs_config {
     double sync_deadline_s;  /* wall-clock limit of a synchronous sweep */
     double async_deadline_s; /* wall-clock limit of an asynchronous job */
     int keep_gzip;       /* also keep a gzip copy of a job's result (--api-gzip) */
-    const redis_jobs_config *redis; /* NULL: jobs in memory; else copied */
 } sweep_jobs_config;
 
 /*
@@ -95,14 +92,10 @@ int sweep_jobs_create(pool *workers, const sweep_jobs_config *cfg, sweep_jobs **
  * is read only until done is called.  Returns 0; -EDQUOT when the client has
  * max_per_client sweeps queued or running; -EAGAIN when max_active are, or
  * max_kept jobs are kept and none of them has finished; -EPIPE after
- * sweep_jobs_stop; -ENOMEM; with Redis, -ENOTCONN (unreachable) or -EIO.  On failure *s is left to the caller.
+ * sweep_jobs_stop; -ENOMEM.  On failure *s is left to the caller.
  */
 int sweep_jobs_submit(sweep_jobs *m, sweep *s, const char *client, sweep_done_fn done, void *ctx,
                       const atomic_int *abandon, char *id);
-
-/* 1 if jobs live in Redis (--redis): then sweep_jobs_result rebuilds a
- * result from Redis at each call, work for a worker, not MHD's thread. */
-int sweep_jobs_in_redis(const sweep_jobs *m);
 
 /* Fills *info.  Returns 0 or -ENOENT (unknown or expired id). */
 int sweep_jobs_info(sweep_jobs *m, const char *id, sweep_job_info *info);
@@ -110,12 +103,9 @@ int sweep_jobs_info(sweep_jobs *m, const char *id, sweep_job_info *info);
 /*
  * A finished job's result: *body (malloc'd copy, the caller frees) is the
  * grid for SWEEP_DONE; with gzip_ok, its gzip stream when one was kept
- * (in-memory jobs whose grid is worth compressing), and then *gzipped = 1.
- * With --redis the grid is rebuilt from Redis (its spec decoded, its cells
- * encoded: up to SWEEP_MAX_DECODE_BYTES of work) and never gzip'd here.
+ * (jobs whose grid is worth compressing), and then *gzipped = 1.
  * Returns 0; -EBUSY if not finished or not done (then *info says which);
- * -ENOENT; -ENOMEM; with --redis also -ENOTCONN (Redis unreachable) and
- * -EIO (a record that makes no sense).
+ * -ENOENT; -ENOMEM.
  */
 int sweep_jobs_result(sweep_jobs *m, const char *id, sweep_job_info *info, int gzip_ok, char **body,
                       size_t *len, int *gzipped);
@@ -127,16 +117,12 @@ int sweep_jobs_result(sweep_jobs *m, const char *id, sweep_job_info *info, int g
  */
 int sweep_jobs_cancel(sweep_jobs *m, const char *id, sweep_job_info *info);
 
-/* A new job id: SWEEP_JOB_ID_LEN hex digits of getrandom() (+ NUL) into
- * id.  0 or -EIO.  Shared with redis_jobs.c. */
-int sweep_jobs_new_id(char *id);
-
 /* Sweeps queued or running, and job records kept (in this process). */
 void sweep_jobs_counts(sweep_jobs *m, size_t *active, size_t *kept);
 
-/* Appends the Redis job gauges and counters to /metrics (nothing without
- * --redis). */
-void sweep_jobs_write_metrics(sweep_jobs *m, outbuf *b);
+/* The engine as the memory job store (job_store.h).  The handle does not
+ * own m: the server stops and destroys the engine itself. */
+void sweep_jobs_store(sweep_jobs *m, job_store *out);
 
 /*
  * Refuses new sweeps, cancels every unfinished one (synchronous ones get

@@ -23,6 +23,7 @@
 #include "endpoints/routes.h"
 #include "http/server_state.h"
 #include "endpoints/simulations.h"
+#include "jobs/redis/redis_jobs.h"
 
 static void on_completed(void *cls, struct MHD_Connection *conn, void **con_cls,
                          enum MHD_RequestTerminationCode toe)
@@ -46,8 +47,8 @@ static void on_completed(void *cls, struct MHD_Connection *conn, void **con_cls,
     if (rs->reserved) /* the last byte of the response is out (or never will be) */
         budget_release(s->budget, rs->reserved);
     api_response_free(&rs->resp);
-    api_request_free(&rs->req);
-    api_results_free(rs->results, API_MAX_MODELS);
+    if (rs->free_part)
+        rs->free_part(rs->part);
     free(rs->body);
     free(rs);
     int before = atomic_fetch_sub(&s->active, 1);
@@ -101,6 +102,118 @@ static int sync_init(server *s)
     return rc;
 }
 
+/* The pool and the budget it admits against. */
+static int start_workers(server *s)
+{
+    const server_config *cfg = &s->cfg;
+    s->budget = budget_create(cfg->memory_budget);
+    int rc = s->budget ? pool_create(cfg->workers, cfg->queue, &s->workers) : -ENOMEM;
+    if (rc != 0) {
+        fprintf(stderr, "mecanum-server: cannot start %u workers: %s\n", cfg->workers, strerror(-rc));
+        return rc;
+    }
+    pool_attach_budget(s->workers, s->budget);
+    pool_set_client_cap(s->workers, cfg->client_queue);
+    return 0;
+}
+
+/* --redis: the Redis job store, with the same limits as in-memory jobs. */
+static int start_redis_store(server *s)
+{
+    const server_config *cfg = &s->cfg;
+    redis_jobs_config rc_cfg = {
+        .url = cfg->redis_url, .claim_after_s = cfg->redis_claim_after_s, .limits = cfg->limits,
+        .max_points = cfg->max_sweep_points, .max_per_client = cfg->client_sweeps,
+        .max_kept = cfg->max_jobs, .ttl_s = cfg->job_ttl_s, .deadline_s = cfg->job_deadline_s,
+    };
+    redis_jobs_config_sizes(&rc_cfg, cfg->workers, cfg->served_by);
+    redis_jobs *r;
+    int rc = redis_jobs_create(s->workers, &rc_cfg, &r);
+    if (rc == 0)
+        redis_jobs_store(r, &s->jobs);
+    return rc;
+}
+
+/* The sweep engine, and the job store picked once here: the engine itself
+ * (memory) or Redis. */
+static int start_sweeps(server *s)
+{
+    const server_config *cfg = &s->cfg;
+    /* window: every worker busy plus one point ready, so the pool never idles
+     * between points while single requests wait behind at most that many */
+    const sweep_jobs_config jc = {
+        .window = cfg->workers + 1, .max_active = cfg->max_sweeps,
+        .max_per_client = cfg->client_sweeps, .max_kept = cfg->max_jobs,
+        .ttl_s = cfg->job_ttl_s, .sync_deadline_s = cfg->limits.deadline_s,
+        .async_deadline_s = cfg->job_deadline_s, .keep_gzip = cfg->api_gzip != 0,
+    };
+    int rc = sweep_jobs_create(s->workers, &jc, &s->sweeps);
+    if (rc == 0 && cfg->redis[0])
+        rc = start_redis_store(s);
+    else if (rc == 0)
+        sweep_jobs_store(s->sweeps, &s->jobs);
+    if (rc != 0)
+        fprintf(stderr, "mecanum-server: cannot start the sweep dispatcher: %s\n", strerror(-rc));
+    return rc;
+}
+
+static int start_guard(server *s)
+{
+    const server_config *cfg = &s->cfg;
+    const conn_guard_config gc = {
+        .header_timeout_s = cfg->header_timeout_s, .idle_timeout_s = cfg->connection_timeout_s,
+        .min_rate = cfg->min_rate, .rate_window_s = cfg->rate_window_s,
+        .per_address = cfg->per_ip_limit, .max_connections = cfg->max_connections,
+        .proxies = &s->cfg.proxies,
+    };
+    int rc = conn_guard_create(&gc, &s->guard);
+    if (rc != 0)
+        fprintf(stderr, "mecanum-server: cannot start the connection watchdog: %s\n", strerror(-rc));
+    return rc;
+}
+
+static int start_daemon(server *s)
+{
+    const server_config *cfg = &s->cfg;
+    struct sockaddr_in addr = {.sin_family = AF_INET, .sin_port = htons((uint16_t)cfg->port)};
+    if (inet_pton(AF_INET, cfg->bind, &addr.sin_addr) != 1) {
+        fprintf(stderr, "mecanum-server: --bind '%s' is not an IPv4 address\n", cfg->bind);
+        return -EINVAL;
+    }
+    unsigned flags = MHD_USE_INTERNAL_POLLING_THREAD | MHD_USE_EPOLL | MHD_ALLOW_SUSPEND_RESUME |
+                     MHD_USE_ERROR_LOG;
+    s->daemon = MHD_start_daemon(
+        flags, (uint16_t)cfg->port, NULL, NULL, on_request, s, MHD_OPTION_EXTERNAL_LOGGER, mhd_log,
+        s, MHD_OPTION_SOCK_ADDR, &addr,
+        MHD_OPTION_CONNECTION_TIMEOUT, (unsigned)cfg->connection_timeout_s,
+        MHD_OPTION_CONNECTION_LIMIT, (unsigned)cfg->max_connections,
+        MHD_OPTION_NOTIFY_CONNECTION, conn_guard_notify, s->guard,
+        MHD_OPTION_NOTIFY_COMPLETED, on_completed, s, MHD_OPTION_END);
+    if (!s->daemon) {
+        fprintf(stderr, "mecanum-server: cannot listen on %s:%d\n", cfg->bind, cfg->port);
+        return -EADDRINUSE;
+    }
+    const union MHD_DaemonInfo *info = MHD_get_daemon_info(s->daemon, MHD_DAEMON_INFO_BIND_PORT);
+    s->port = info ? (int)info->port : cfg->port;
+    return 0;
+}
+
+/* Frees what start made, in the reverse order; each part may be absent.
+ * The daemon must be stopped (or never started). */
+static void free_parts(server *s)
+{
+    conn_guard_destroy(s->guard); /* every connection is closed: no track left */
+    job_store_destroy(&s->jobs);
+    sweep_jobs_destroy(s->sweeps);
+    pool_destroy(s->workers);
+    pthread_cond_destroy(&s->done_cond);
+    pthread_mutex_destroy(&s->done_lock);
+    size_t leaked = budget_destroy(s->budget); /* every request_state is gone */
+    MS_INVARIANT(leaked == 0);
+    pthread_mutex_destroy(&s->inflight_lock);
+    free(s);
+}
+
 int server_start(const server_config *cfg, server **out)
 {
     *out = NULL;
@@ -115,82 +228,23 @@ int server_start(const server_config *cfg, server **out)
         return -rc;
     }
     metrics_init();
-    rc = static_root_open(&s->root, cfg->static_dir);
-    s->has_root = rc == 0;
-    if (rc != 0)
+    s->has_root = static_root_open(&s->root, cfg->static_dir) == 0;
+    if (!s->has_root)
         fprintf(stderr, "mecanum-server: static directory '%s' not found; the page is not served\n",
                 cfg->static_dir);
-    s->budget = budget_create(cfg->memory_budget);
-    rc = s->budget ? pool_create(cfg->workers, cfg->queue, &s->workers) : -ENOMEM;
+    rc = start_workers(s);
+    if (rc == 0)
+        rc = start_sweeps(s);
+    if (rc == 0)
+        rc = start_guard(s);
+    if (rc == 0)
+        rc = start_daemon(s);
     if (rc != 0) {
-        fprintf(stderr, "mecanum-server: cannot start %u workers: %s\n", cfg->workers, strerror(-rc));
-        goto fail;
+        free_parts(s);
+        return rc;
     }
-    pool_attach_budget(s->workers, s->budget);
-    pool_set_client_cap(s->workers, cfg->client_queue);
-    /* window: every worker busy plus one point ready, so the pool never idles
-     * between points while single requests wait behind at most that many */
-    sweep_jobs_config jc = {
-        .window = cfg->workers + 1, .max_active = cfg->max_sweeps,
-        .max_per_client = cfg->client_sweeps, .max_kept = cfg->max_jobs,
-        .ttl_s = cfg->job_ttl_s, .sync_deadline_s = cfg->limits.deadline_s,
-        .async_deadline_s = cfg->job_deadline_s, .keep_gzip = cfg->api_gzip != 0,
-    };
-    redis_jobs_config rc_cfg;
-    if (cfg->redis[0]) {
-        redis_jobs_config_from(cfg, &rc_cfg);
-        jc.redis = &rc_cfg;
-    }
-    rc = sweep_jobs_create(s->workers, &jc, &s->sweeps);
-    if (rc != 0) {
-        fprintf(stderr, "mecanum-server: cannot start the sweep dispatcher: %s\n", strerror(-rc));
-        goto fail;
-    }
-    struct sockaddr_in addr = {.sin_family = AF_INET, .sin_port = htons((uint16_t)cfg->port)};
-    if (inet_pton(AF_INET, cfg->bind, &addr.sin_addr) != 1) {
-        fprintf(stderr, "mecanum-server: --bind '%s' is not an IPv4 address\n", cfg->bind);
-        rc = -EINVAL;
-        goto fail;
-    }
-    const conn_guard_config gc = {
-        .header_timeout_s = cfg->header_timeout_s, .idle_timeout_s = cfg->connection_timeout_s,
-        .min_rate = cfg->min_rate, .rate_window_s = cfg->rate_window_s,
-        .per_address = cfg->per_ip_limit, .max_connections = cfg->max_connections,
-        .proxies = &s->cfg.proxies,
-    };
-    rc = conn_guard_create(&gc, &s->guard);
-    if (rc != 0) {
-        fprintf(stderr, "mecanum-server: cannot start the connection watchdog: %s\n", strerror(-rc));
-        goto fail;
-    }
-    unsigned flags = MHD_USE_INTERNAL_POLLING_THREAD | MHD_USE_EPOLL | MHD_ALLOW_SUSPEND_RESUME |
-                     MHD_USE_ERROR_LOG;
-    s->daemon = MHD_start_daemon(
-        flags, (uint16_t)cfg->port, NULL, NULL, on_request, s, MHD_OPTION_EXTERNAL_LOGGER, mhd_log,
-        s, MHD_OPTION_SOCK_ADDR, &addr,
-        MHD_OPTION_CONNECTION_TIMEOUT, (unsigned)cfg->connection_timeout_s,
-        MHD_OPTION_CONNECTION_LIMIT, (unsigned)cfg->max_connections,
-        MHD_OPTION_NOTIFY_CONNECTION, conn_guard_notify, s->guard,
-        MHD_OPTION_NOTIFY_COMPLETED, on_completed, s, MHD_OPTION_END);
-    if (!s->daemon) {
-        fprintf(stderr, "mecanum-server: cannot listen on %s:%d\n", cfg->bind, cfg->port);
-        rc = -EADDRINUSE;
-        goto fail;
-    }
-    const union MHD_DaemonInfo *info = MHD_get_daemon_info(s->daemon, MHD_DAEMON_INFO_BIND_PORT);
-    s->port = info ? (int)info->port : cfg->port;
     *out = s;
     return 0;
-fail:
-    conn_guard_destroy(s->guard);
-    sweep_jobs_destroy(s->sweeps);
-    pool_destroy(s->workers);
-    pthread_cond_destroy(&s->done_cond);
-    pthread_mutex_destroy(&s->done_lock);
-    budget_destroy(s->budget);
-    pthread_mutex_destroy(&s->inflight_lock);
-    free(s);
-    return rc;
 }
 
 int server_port(const server *s)
@@ -226,7 +280,8 @@ void server_stop(server *s)
     if (listen_fd != MHD_INVALID_SOCKET)
         (void)shutdown(listen_fd, SHUT_RDWR); /* best effort: close follows */
     pool_shutdown(s->workers);                             /* 3 */
-    sweep_jobs_stop(s->sweeps);                            /* 4 */
+    job_store_stop(&s->jobs);                              /* 4 */
+    sweep_jobs_stop(s->sweeps);
     if (pool_wait_idle(s->workers, (long)(s->cfg.grace_s * 1000)) != 0) { /* 5 */
         simulations_cancel_all(s);
         pool_wait_idle(s->workers, -1);
@@ -240,13 +295,5 @@ void server_stop(server *s)
     MHD_stop_daemon(s->daemon);
     if (listen_fd != MHD_INVALID_SOCKET)
         close(listen_fd);
-    conn_guard_destroy(s->guard); /* every connection is closed: no track left */
-    sweep_jobs_destroy(s->sweeps);
-    pool_destroy(s->workers);
-    pthread_cond_destroy(&s->done_cond);
-    pthread_mutex_destroy(&s->done_lock);
-    size_t leaked = budget_destroy(s->budget); /* every request_state is gone */
-    MS_INVARIANT(leaked == 0);
-    pthread_mutex_destroy(&s->inflight_lock);
-    free(s);
+    free_parts(s);
 }

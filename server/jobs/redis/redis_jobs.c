@@ -12,7 +12,7 @@
 #include <unistd.h>
 
 #include "base/clock.h"
-#include "jobs/sweep_jobs.h"
+#include "jobs/job_id.h"
 
 /* Admission, atomic: the client's unfinished jobs (forgetting ended ones)
  * against its cap, then the kept jobs (forgetting expired ones, then the
@@ -205,7 +205,7 @@ static int enqueue_points(redis_jobs *r, const char *id, size_t points)
 
 int redis_jobs_submit(redis_jobs *r, const sweep *s, const char *client, char *id)
 {
-    if (sweep_jobs_new_id(id) != 0)
+    if (job_id_new(id) != 0)
         return -EIO;
     char *spec = encode_spec(s);
     if (!spec)
@@ -458,25 +458,16 @@ void redis_jobs_write_metrics(redis_jobs *r, outbuf *b)
                   atomic_load(&r->failed_jobs), in_pool);
 }
 
-void redis_jobs_config_from(const server_config *c, redis_jobs_config *out)
+void redis_jobs_config_sizes(redis_jobs_config *cfg, unsigned workers, const char *served_by)
 {
-    memset(out, 0, sizeof *out);
-    out->url = c->redis_url;
-    out->claim_after_s = c->redis_claim_after_s;
-    out->batch = c->workers > 4 ? c->workers : 4;
-    if (out->batch > REDIS_WRITE_MAX)
-        out->batch = REDIS_WRITE_MAX;
-    out->window = c->workers + out->batch;
-    out->limits = c->limits;
-    out->max_points = c->max_sweep_points;
-    out->max_per_client = c->client_sweeps;
-    out->max_kept = c->max_jobs;
-    out->ttl_s = c->job_ttl_s;
-    out->deadline_s = c->job_deadline_s;
+    cfg->batch = workers > 4 ? workers : 4;
+    if (cfg->batch > REDIS_WRITE_MAX)
+        cfg->batch = REDIS_WRITE_MAX;
+    cfg->window = workers + cfg->batch;
     unsigned short tag = 0;
     if (getrandom(&tag, sizeof tag, 0) != (ssize_t)sizeof tag)
         tag = (unsigned short)clock_mono_s();
-    snprintf(out->replica, sizeof out->replica, "%.100s-%ld-%04x", c->served_by, (long)getpid(), tag);
+    snprintf(cfg->replica, sizeof cfg->replica, "%.100s-%ld-%04x", served_by, (long)getpid(), tag);
 }
 
 /* r's two locks and its condition variable: 0, or a pthread error with
@@ -558,4 +549,52 @@ void redis_jobs_destroy(redis_jobs *r)
     pthread_mutex_destroy(&r->req_lock);
     pthread_mutex_destroy(&r->lock);
     free(r);
+}
+
+/* The Redis store of job_store.h. */
+static int store_submit(void *impl, sweep *s, const char *client, char *id)
+{
+    int rc = redis_jobs_submit(impl, s, client, id);
+    if (rc == 0)
+        sweep_free(s); /* Redis has its spec: the replicas decode their own */
+    return rc;
+}
+static int store_info(void *impl, const char *id, sweep_job_info *info)
+{
+    return redis_jobs_info(impl, id, info);
+}
+static int store_result(void *impl, const char *id, sweep_job_info *info, int gzip_ok, char **body,
+                        size_t *len, int *gzipped)
+{
+    (void)gzip_ok; /* rebuilt at each call: the caller gzips it if it likes */
+    *gzipped = 0;
+    return redis_jobs_result(impl, id, info, body, len);
+}
+static int store_cancel(void *impl, const char *id, sweep_job_info *info)
+{
+    return redis_jobs_cancel(impl, id, info);
+}
+static void store_write_metrics(void *impl, outbuf *b)
+{
+    redis_jobs_write_metrics(impl, b);
+}
+static void store_stop(void *impl)
+{
+    redis_jobs_stop(impl);
+}
+static void store_destroy(void *impl)
+{
+    redis_jobs_destroy(impl);
+}
+
+static const job_store_ops redis_store_ops = {
+    .name = "redis", .result_is_work = 1,
+    .submit = store_submit, .info = store_info, .result = store_result, .cancel = store_cancel,
+    .write_metrics = store_write_metrics, .stop = store_stop, .destroy = store_destroy,
+};
+
+void redis_jobs_store(redis_jobs *r, job_store *out)
+{
+    out->ops = &redis_store_ops;
+    out->impl = r;
 }

@@ -1,7 +1,8 @@
 /*
  * redis_jobs.h - asynchronous sweep jobs kept in Redis and computed by
  * every replica that shares it (--redis).  Without --redis, jobs stay in
- * memory (sweep_jobs.c) and none of this runs.
+ * memory (jobs/sweep_jobs.c) and none of this runs.  The server uses it
+ * through job_store.h (redis_jobs_store).
  *
  * Data (every key starts with "mecanum:"; one Redis, not Redis Cluster):
  *   job:<id>    hash: spec (the sweep as JSON, axes as explicit values),
@@ -81,9 +82,10 @@
 #include <stddef.h>
 
 #include "api/outbuf.h"
+#include "api/request.h"
 #include "api/sweep.h"
 #include "api/sweep_job.h"
-#include "http/config.h"
+#include "jobs/job_store.h"
 #include "sched/pool.h"
 #include "redis_url.h"
 
@@ -104,12 +106,12 @@ typedef struct redis_jobs_config {
 
 #define REDIS_MAX_DELIVERIES 3
 
-/* From the server's settings: the same limits as in-memory jobs, a batch
- * of max(workers, 4) points written together (at most REDIS_WRITE_MAX, one
- * call's worth), a window of workers + batch (so the workers stay busy
- * while a batch fills), and a consumer name made of --served-by, the
- * process id and a random suffix. */
-void redis_jobs_config_from(const server_config *c, redis_jobs_config *out);
+/* Sets the sizes that follow from the pool's: a batch of max(workers, 4)
+ * points written together (at most REDIS_WRITE_MAX, one call's worth), a
+ * window of workers + batch (so the workers stay busy while a batch
+ * fills), and a consumer name made of served_by, the process id and a
+ * random suffix.  The caller sets the rest. */
+void redis_jobs_config_sizes(redis_jobs_config *cfg, unsigned workers, const char *served_by);
 
 /* Starts the dispatcher (Redis may be down: it keeps trying).  0 or -errno. */
 int redis_jobs_create(pool *workers, const redis_jobs_config *cfg, redis_jobs **out);
@@ -136,5 +138,9 @@ void redis_jobs_write_metrics(redis_jobs *r, outbuf *b);
  * in Redis if not written: another replica takes them).  Idempotent. */
 void redis_jobs_stop(redis_jobs *r);
 void redis_jobs_destroy(redis_jobs *r);
+
+/* r as the Redis job store (job_store.h); the handle owns r from here:
+ * job_store_destroy destroys it. */
+void redis_jobs_store(redis_jobs *r, job_store *out);
 
 #endif
