@@ -46,7 +46,7 @@ endfunction()
 add_library(mecanum_model_api_symbols INTERFACE) # $<LINK_ONLY> is honoured in INTERFACE links (CMake < 3.27)
 target_link_libraries(mecanum_model_api_symbols INTERFACE $<LINK_ONLY:mecanum_api> $<LINK_ONLY:mecanum_model>)
 
-mecanum_layer(mecanum_base SOURCES base/compress.c
+mecanum_layer(mecanum_base SOURCES base/compress.c base/lock_order.c
               DEPS ZLIB::ZLIB)
 mecanum_layer(mecanum_pool SOURCES sched/pool.c sched/fair_queue.c sched/budget.c
               DEPS mecanum_base mecanum_model_api_symbols)

@@ -141,7 +141,8 @@ add_executable(test_redis_url test_redis_url.c ${CMAKE_SOURCE_DIR}/server/jobs/r
 add_test(NAME test_redis_url COMMAND test_redis_url)
 # The host-name lookup off the caller's thread, with getaddrinfo scripted
 # (a lookup that hangs, fails, changes its answer) by link-time wraps.
-add_executable(test_redis_resolve test_redis_resolve.c ${CMAKE_SOURCE_DIR}/server/jobs/redis/redis_resolve.c)
+add_executable(test_redis_resolve test_redis_resolve.c ${CMAKE_SOURCE_DIR}/server/jobs/redis/redis_resolve.c
+               ${CMAKE_SOURCE_DIR}/server/base/lock_order.c)
 target_include_directories(test_redis_resolve PRIVATE ${CMAKE_SOURCE_DIR}/server)
 target_link_libraries(test_redis_resolve PRIVATE Threads::Threads)
 target_link_options(test_redis_resolve PRIVATE -Wl,--wrap=getaddrinfo -Wl,--wrap=pthread_mutex_destroy)
@@ -152,7 +153,8 @@ set_tests_properties(test_redis_resolve PROPERTIES TIMEOUT 120) # a lookup that 
 # objects only, hiredis's own is the C library's).
 pkg_check_modules(TEST_HIREDIS REQUIRED IMPORTED_TARGET hiredis)
 add_executable(test_redis_conn test_redis_conn.c ${CMAKE_SOURCE_DIR}/server/jobs/redis/redis_conn.c
-               ${CMAKE_SOURCE_DIR}/server/jobs/redis/redis_resolve.c ${CMAKE_SOURCE_DIR}/server/jobs/redis/redis_url.c)
+               ${CMAKE_SOURCE_DIR}/server/jobs/redis/redis_resolve.c ${CMAKE_SOURCE_DIR}/server/jobs/redis/redis_url.c
+               ${CMAKE_SOURCE_DIR}/server/base/lock_order.c)
 target_include_directories(test_redis_conn PRIVATE ${CMAKE_SOURCE_DIR}/server)
 target_link_libraries(test_redis_conn PRIVATE PkgConfig::TEST_HIREDIS Threads::Threads)
 target_link_options(test_redis_conn PRIVATE -Wl,--wrap=getaddrinfo)
@@ -181,3 +183,9 @@ target_link_options(test_init_fail PRIVATE
   -Wl,--wrap=pthread_condattr_init -Wl,--wrap=pthread_condattr_destroy
   -Wl,--wrap=pthread_condattr_setclock -Wl,--wrap=pthread_create -Wl,--wrap=pthread_join)
 add_test(NAME test_init_fail COMMAND test_init_fail)
+
+# The lock order of server/README.md, checked at run time in checked builds.
+add_executable(test_lock_order test_lock_order.c)
+target_link_libraries(test_lock_order PRIVATE mecanum_base)
+add_test(NAME test_lock_order COMMAND test_lock_order)
+set_tests_properties(test_lock_order PROPERTIES SKIP_RETURN_CODE 77)

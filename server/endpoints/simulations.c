@@ -48,18 +48,18 @@ static int wants_csv(struct MHD_Connection *conn)
 
 static void inflight_link(server *s, struct simulation *sim)
 {
-    pthread_mutex_lock(&s->inflight_lock);
+    ms_mutex_lock(&s->inflight_lock);
     sim->prev = NULL;
     sim->next = s->inflight;
     if (s->inflight)
         s->inflight->prev = sim;
     s->inflight = sim;
-    pthread_mutex_unlock(&s->inflight_lock);
+    ms_mutex_unlock(&s->inflight_lock);
 }
 
 static void inflight_unlink(server *s, struct simulation *sim)
 {
-    pthread_mutex_lock(&s->inflight_lock);
+    ms_mutex_lock(&s->inflight_lock);
     if (sim->prev)
         sim->prev->next = sim->next;
     else
@@ -67,15 +67,15 @@ static void inflight_unlink(server *s, struct simulation *sim)
     if (sim->next)
         sim->next->prev = sim->prev;
     sim->next = sim->prev = NULL;
-    pthread_mutex_unlock(&s->inflight_lock);
+    ms_mutex_unlock(&s->inflight_lock);
 }
 
 void simulations_cancel_all(server *s)
 {
-    pthread_mutex_lock(&s->inflight_lock);
+    ms_mutex_lock(&s->inflight_lock);
     for (struct simulation *sim = s->inflight; sim; sim = sim->next)
         atomic_store(&sim->rs->cancel, 1);
-    pthread_mutex_unlock(&s->inflight_lock);
+    ms_mutex_unlock(&s->inflight_lock);
 }
 
 /* Runs on the worker that completed the request's last model. */

@@ -13,6 +13,7 @@
 #include <linux/sockios.h> /* SIOCOUTQ */
 #endif
 
+#include "base/lock_order.h"
 #include "base/clock.h"
 #include "base/thread_name.h"
 #include "metrics.h"
@@ -45,7 +46,7 @@ struct conn_track {
 
 struct conn_guard {
     conn_guard_config cfg;
-    pthread_mutex_t lock;
+    ms_mutex lock;
     pthread_cond_t wake;
     pthread_t thread;
     int stopping;
@@ -187,15 +188,15 @@ static void *watchdog(void *arg)
         tick = g->cfg.rate_window_s / 4;
     if (tick > TICK_MAX_S)
         tick = TICK_MAX_S;
-    pthread_mutex_lock(&g->lock);
+    ms_mutex_lock(&g->lock);
     while (!g->stopping) {
         struct timespec ts;
         clock_deadline_after_ms(&ts, (long)(tick * 1000));
-        pthread_cond_timedwait(&g->wake, &g->lock, &ts);
+        ms_cond_timedwait(&g->wake, &g->lock, &ts);
         if (!g->stopping)
             check_all(g);
     }
-    pthread_mutex_unlock(&g->lock);
+    ms_mutex_unlock(&g->lock);
     return NULL;
 }
 
@@ -206,7 +207,7 @@ int conn_guard_create(const conn_guard_config *cfg, conn_guard **out)
     if (!g)
         return -ENOMEM;
     g->cfg = *cfg;
-    int rc = pthread_mutex_init(&g->lock, NULL);
+    int rc = ms_mutex_init(&g->lock, LOCK_LEAF, "connection guard");
     if (rc == 0) {
         rc = clock_cond_init(&g->wake);
         if (rc == 0) {
@@ -217,7 +218,7 @@ int conn_guard_create(const conn_guard_config *cfg, conn_guard **out)
             }
             pthread_cond_destroy(&g->wake);
         }
-        pthread_mutex_destroy(&g->lock);
+        ms_mutex_destroy(&g->lock);
     }
     free(g);
     return -rc;
@@ -227,10 +228,10 @@ void conn_guard_destroy(conn_guard *g)
 {
     if (!g)
         return;
-    pthread_mutex_lock(&g->lock);
+    ms_mutex_lock(&g->lock);
     g->stopping = 1;
     pthread_cond_signal(&g->wake);
-    pthread_mutex_unlock(&g->lock);
+    ms_mutex_unlock(&g->lock);
     pthread_join(g->thread, NULL);
     while (g->head) { /* only if MHD never notified CLOSED */
         conn_track *t = g->head;
@@ -238,7 +239,7 @@ void conn_guard_destroy(conn_guard *g)
         free(t);
     }
     pthread_cond_destroy(&g->wake);
-    pthread_mutex_destroy(&g->lock);
+    ms_mutex_destroy(&g->lock);
     free(g);
 }
 
@@ -278,7 +279,7 @@ static void on_started(conn_guard *g, struct MHD_Connection *c, void **socket_co
     t->fd = fd ? (int)fd->connect_fd : -1;
     client_addr_from_sockaddr(ad ? ad->client_addr : NULL, &t->peer);
     set_phase(t, PH_HEADERS);
-    pthread_mutex_lock(&g->lock);
+    ms_mutex_lock(&g->lock);
     const unsigned reserve = g->cfg.max_connections / 16 > 8 ? g->cfg.max_connections / 16 : 8;
     if (g->open + reserve >= g->cfg.max_connections)
         evict_oldest_waiting(g);
@@ -289,7 +290,7 @@ static void on_started(conn_guard *g, struct MHD_Connection *c, void **socket_co
     g->open++;
     if (g->cfg.per_address && !trusted_proxies_contain(g->cfg.proxies, t->peer.bytes))
         t->over_cap = count_from(g, t) > g->cfg.per_address;
-    pthread_mutex_unlock(&g->lock);
+    ms_mutex_unlock(&g->lock);
     *socket_context = t;
 }
 
@@ -299,7 +300,7 @@ static void on_closed(conn_guard *g, void **socket_context)
     if (!t)
         return;
     *socket_context = NULL;
-    pthread_mutex_lock(&g->lock);
+    ms_mutex_lock(&g->lock);
     if (t->prev)
         t->prev->next = t->next;
     else
@@ -307,7 +308,7 @@ static void on_closed(conn_guard *g, void **socket_context)
     if (t->next)
         t->next->prev = t->prev;
     g->open--;
-    pthread_mutex_unlock(&g->lock);
+    ms_mutex_unlock(&g->lock);
     free(t);
 }
 
@@ -322,9 +323,9 @@ void conn_guard_notify(void *cls, struct MHD_Connection *c, void **socket_contex
 
 size_t conn_guard_open(conn_guard *g)
 {
-    pthread_mutex_lock(&g->lock);
+    ms_mutex_lock(&g->lock);
     size_t n = g->open;
-    pthread_mutex_unlock(&g->lock);
+    ms_mutex_unlock(&g->lock);
     return n;
 }
 
@@ -353,9 +354,9 @@ static void set_on_hangup(conn_track *t, atomic_int *flag)
 {
     if (t->on_hangup == flag)
         return;
-    pthread_mutex_lock(&t->g->lock);
+    ms_mutex_lock(&t->g->lock);
     t->on_hangup = flag;
-    pthread_mutex_unlock(&t->g->lock);
+    ms_mutex_unlock(&t->g->lock);
 }
 
 void conn_track_waiting(conn_track *t, atomic_int *on_hangup)

@@ -13,6 +13,7 @@
 #include <stddef.h>
 #include <string.h>
 
+#include "base/lock_order.h"
 #include "api/handler.h"
 #include "client_addr.h"
 #include "conn_guard.h"
@@ -37,12 +38,12 @@ struct server {
     atomic_int shutting_down;
     atomic_int active; /* request states alive */
     /* Lock order: a leaf.  Guards `inflight` only; nothing else is locked
-     * while it is held (see http_server.h, "Lock order"). */
-    pthread_mutex_t inflight_lock;
+     * while it is held (server/README.md, "Lock order"). */
+    ms_mutex inflight_lock;
     struct simulation *inflight; /* suspended simulations (endpoints/simulations.c) */
     /* Lock order: a leaf.  Only pairs `done_cond` with `active` for the
      * last step of the shutdown (server_stop waits, on_completed signals). */
-    pthread_mutex_t done_lock;
+    ms_mutex done_lock;
     pthread_cond_t done_cond;
 };
 typedef struct server server;

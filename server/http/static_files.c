@@ -3,6 +3,7 @@
 #include "static_files.h"
 
 #include "base/compress.h"
+#include "base/lock_order.h"
 
 #include <errno.h>
 #include <fcntl.h>
@@ -175,7 +176,7 @@ typedef struct gz_entry {
     unsigned long long used; /* for least-recently-used eviction */
 } gz_entry;
 
-static pthread_mutex_t gz_lock = PTHREAD_MUTEX_INITIALIZER;
+static ms_mutex gz_lock = MS_MUTEX_INITIALIZER(LOCK_LEAF, "static gzip");
 static gz_entry gz_cache[STATIC_GZIP_CACHE_ENTRIES];
 static size_t gz_bytes;
 static unsigned long long gz_clock;
@@ -255,7 +256,7 @@ static int read_all(int fd, size_t size, char **out)
 
 int static_gzip(const static_file *f, char **out, size_t *len)
 {
-    pthread_mutex_lock(&gz_lock);
+    ms_mutex_lock(&gz_lock);
     gz_entry *e = gz_find(f);
     int rc = -ENOMEM;
     if (e) {
@@ -266,10 +267,10 @@ int static_gzip(const static_file *f, char **out, size_t *len)
             *len = e->len;
             rc = 0;
         }
-        pthread_mutex_unlock(&gz_lock);
+        ms_mutex_unlock(&gz_lock);
         return rc;
     }
-    pthread_mutex_unlock(&gz_lock);
+    ms_mutex_unlock(&gz_lock);
     char *plain;
     rc = read_all(f->fd, (size_t)f->size, &plain);
     if (rc == 0) {
@@ -277,9 +278,9 @@ int static_gzip(const static_file *f, char **out, size_t *len)
         free(plain);
     }
     if (rc == 0) {
-        pthread_mutex_lock(&gz_lock);
+        ms_mutex_lock(&gz_lock);
         gz_keep(f, *out, *len);
-        pthread_mutex_unlock(&gz_lock);
+        ms_mutex_unlock(&gz_lock);
     }
     return rc;
 }

@@ -11,6 +11,7 @@
 #include <string.h>
 #include <time.h>
 
+#include "base/lock_order.h"
 #include "api/handler.h"
 #include "base/clock.h"
 #include "base/thread_name.h"
@@ -66,7 +67,7 @@ typedef struct point_item {
 struct sweep_jobs {
     pool *workers;
     sweep_jobs_config cfg;
-    pthread_mutex_t lock;
+    ms_mutex lock;
     pthread_cond_t wake;   /* a point finished, a job arrived or was cancelled, stop */
     pthread_t thread;
     int thread_started;
@@ -123,7 +124,7 @@ static void point_work(pool_item *item)
     const double t0 = clock_mono_s();
     int rc = sweep_run_point(&j->sw, pi->k, &e);
     const double took = clock_mono_s() - t0;
-    pthread_mutex_lock(&m->lock);
+    ms_mutex_lock(&m->lock);
     if (rc == 0)
         m->point_s = m->point_s > 0 ? (1 - POINT_EWMA) * m->point_s + POINT_EWMA * took : took;
     j->inflight--;
@@ -137,7 +138,7 @@ static void point_work(pool_item *item)
     }
     m->events++;
     pthread_cond_signal(&m->wake);
-    pthread_mutex_unlock(&m->lock);
+    ms_mutex_unlock(&m->lock);
     free(pi);
 }
 
@@ -231,11 +232,11 @@ static int dispatch(sweep_jobs *m)
         m->inflight++;
         j->last_served = ++m->serial;
         j->status = SWEEP_RUNNING;
-        pthread_mutex_unlock(&m->lock);
+        ms_mutex_unlock(&m->lock);
         const pool_batch_opts opts = {.client = j->points_key}; /* bounded by the window, not the budget */
         pool_item *item = &pi->item;
         int rc = pool_submit_fair(m->workers, &opts, &item, 1);
-        pthread_mutex_lock(&m->lock);
+        ms_mutex_lock(&m->lock);
         if (rc != 0) {
             /* only this thread hands out points, so the undo is exact */
             j->next--;
@@ -328,7 +329,7 @@ static void finish_ready(sweep_jobs *m)
             j->finishing = 1; /* from here cancel_job leaves reason and err alone */
             const cancel_reason why = j->reason;
             const api_error err = j->err;
-            pthread_mutex_unlock(&m->lock);
+            ms_mutex_unlock(&m->lock);
             char *body;
             size_t len;
             int status = encode_finished(j, why, &err, &body, &len);
@@ -336,7 +337,7 @@ static void finish_ready(sweep_jobs *m)
             size_t gz_len = 0;
             if (is_async(j) && why == NOT_CANCELLED && m->cfg.keep_gzip)
                 gzip_if_worth(body, len, &gz, &gz_len); /* once, here: not on MHD's thread per GET */
-            pthread_mutex_lock(&m->lock);
+            ms_mutex_lock(&m->lock);
             j->finishing = 0;
             j->finished = clock_mono_s();
             j->status = why == NOT_CANCELLED ? SWEEP_DONE
@@ -357,10 +358,10 @@ static void finish_ready(sweep_jobs *m)
                         break;
                     }
                 const unsigned retry = status == 503 ? (why == BY_REFUSAL ? j->retry_after_s : 5) : 0;
-                pthread_mutex_unlock(&m->lock);
+                ms_mutex_unlock(&m->lock);
                 j->done_fn(j->ctx, status, body, len, retry);
                 job_free(j);
-                pthread_mutex_lock(&m->lock);
+                ms_mutex_lock(&m->lock);
             }
             again = 1; /* the list may have changed while unlocked */
             break;
@@ -403,7 +404,7 @@ static void *dispatcher_main(void *arg)
 {
     thread_name_set("mecanum-sweeps");
     sweep_jobs *m = arg;
-    pthread_mutex_lock(&m->lock);
+    ms_mutex_lock(&m->lock);
     for (;;) {
         const unsigned long long seen = m->events;
         double next = enforce_times(m, clock_mono_s());
@@ -420,9 +421,9 @@ static void *dispatcher_main(void *arg)
         ns += ts.tv_nsec;
         ts.tv_sec += (time_t)(ns / 1000000000LL);
         ts.tv_nsec = (long)(ns % 1000000000LL);
-        pthread_cond_timedwait(&m->wake, &m->lock, &ts);
+        ms_cond_timedwait(&m->wake, &m->lock, &ts);
     }
-    pthread_mutex_unlock(&m->lock);
+    ms_mutex_unlock(&m->lock);
     return NULL;
 }
 
@@ -441,7 +442,7 @@ int sweep_jobs_create(pool *workers, const sweep_jobs_config *cfg, sweep_jobs **
     pool_stats st;
     pool_get_stats(workers, &st);
     m->nworkers = st.workers ? st.workers : 1;
-    int rc = pthread_mutex_init(&m->lock, NULL);
+    int rc = ms_mutex_init(&m->lock, LOCK_LEAF, "sweep jobs");
     if (rc == 0) {
         rc = clock_cond_init(&m->wake);
         if (rc == 0) {
@@ -450,7 +451,7 @@ int sweep_jobs_create(pool *workers, const sweep_jobs_config *cfg, sweep_jobs **
                 pthread_cond_destroy(&m->wake);
         }
         if (rc != 0)
-            pthread_mutex_destroy(&m->lock);
+            ms_mutex_destroy(&m->lock);
     }
     if (rc != 0) {
         free(m);
@@ -527,7 +528,7 @@ int sweep_jobs_submit(sweep_jobs *m, sweep *s, const char *client, sweep_done_fn
     }
     j->points = s->points;
     j->created = clock_mono_s();
-    pthread_mutex_lock(&m->lock);
+    ms_mutex_lock(&m->lock);
     int rc = submit_refusal(m, is_async(j), j->client);
     if (rc == 0) {
         j->sw = *s;
@@ -544,7 +545,7 @@ int sweep_jobs_submit(sweep_jobs *m, sweep *s, const char *client, sweep_done_fn
         m->events++;
         pthread_cond_signal(&m->wake);
     }
-    pthread_mutex_unlock(&m->lock);
+    ms_mutex_unlock(&m->lock);
     if (rc != 0)
         free(j);
     return rc;
@@ -579,11 +580,11 @@ static void fill_info(const sweep_job *j, sweep_job_info *info)
 
 int sweep_jobs_info(sweep_jobs *m, const char *id, sweep_job_info *info)
 {
-    pthread_mutex_lock(&m->lock);
+    ms_mutex_lock(&m->lock);
     sweep_job *j = find(m, id);
     if (j)
         fill_info(j, info);
-    pthread_mutex_unlock(&m->lock);
+    ms_mutex_unlock(&m->lock);
     return j ? 0 : -ENOENT;
 }
 
@@ -594,7 +595,7 @@ int sweep_jobs_result(sweep_jobs *m, const char *id, sweep_job_info *info, int g
     *body = NULL;
     *len = 0;
     int rc = -ENOENT;
-    pthread_mutex_lock(&m->lock);
+    ms_mutex_lock(&m->lock);
     sweep_job *j = find(m, id);
     if (j) {
         fill_info(j, info);
@@ -612,14 +613,14 @@ int sweep_jobs_result(sweep_jobs *m, const char *id, sweep_job_info *info, int g
             }
         }
     }
-    pthread_mutex_unlock(&m->lock);
+    ms_mutex_unlock(&m->lock);
     return rc;
 }
 
 int sweep_jobs_cancel(sweep_jobs *m, const char *id, sweep_job_info *info)
 {
     int rc = -ENOENT;
-    pthread_mutex_lock(&m->lock);
+    ms_mutex_lock(&m->lock);
     sweep_job *j = find(m, id);
     if (j && is_unfinished(j)) {
         cancel_job(m, j, BY_USER);
@@ -636,21 +637,21 @@ int sweep_jobs_cancel(sweep_jobs *m, const char *id, sweep_job_info *info)
         job_free(j);
         rc = 1;
     }
-    pthread_mutex_unlock(&m->lock);
+    ms_mutex_unlock(&m->lock);
     return rc;
 }
 
 void sweep_jobs_counts(sweep_jobs *m, size_t *active, size_t *kept)
 {
-    pthread_mutex_lock(&m->lock);
+    ms_mutex_lock(&m->lock);
     *active = m->active;
     *kept = m->kept;
-    pthread_mutex_unlock(&m->lock);
+    ms_mutex_unlock(&m->lock);
 }
 
 void sweep_jobs_stop(sweep_jobs *m)
 {
-    pthread_mutex_lock(&m->lock);
+    ms_mutex_lock(&m->lock);
     m->stopping = 1;
     for (sweep_job *j = m->jobs; j; j = j->next_job)
         cancel_job(m, j, BY_SHUTDOWN);
@@ -658,7 +659,7 @@ void sweep_jobs_stop(sweep_jobs *m)
     pthread_cond_signal(&m->wake);
     const int join = m->thread_started;
     m->thread_started = 0;
-    pthread_mutex_unlock(&m->lock);
+    ms_mutex_unlock(&m->lock);
     if (join)
         pthread_join(m->thread, NULL);
 }
@@ -674,7 +675,7 @@ void sweep_jobs_destroy(sweep_jobs *m)
         job_free(j);
     }
     pthread_cond_destroy(&m->wake);
-    pthread_mutex_destroy(&m->lock);
+    ms_mutex_destroy(&m->lock);
     free(m);
 }
 

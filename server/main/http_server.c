@@ -1,5 +1,5 @@
 /* http_server.c - the server's lifecycle: start, the request-completed
- * callback, stop.  See http_server.h for the design and the shutdown steps. */
+ * callback, stop.  See server/README.md for the design and the shutdown steps. */
 #include "http_server.h"
 
 #include <arpa/inet.h>
@@ -54,9 +54,9 @@ static void on_completed(void *cls, struct MHD_Connection *conn, void **con_cls,
     int before = atomic_fetch_sub(&s->active, 1);
     MS_INVARIANT(before >= 1); /* one per request state allocated */
     if (before == 1 && atomic_load(&s->shutting_down)) {
-        pthread_mutex_lock(&s->done_lock); /* server_stop checks `active` under it: no lost wake-up */
+        ms_mutex_lock(&s->done_lock); /* server_stop checks `active` under it: no lost wake-up */
         pthread_cond_broadcast(&s->done_cond);
-        pthread_mutex_unlock(&s->done_lock);
+        ms_mutex_unlock(&s->done_lock);
     }
 }
 
@@ -88,17 +88,17 @@ static void mhd_log(void *cls, const char *fmt, va_list ap)
  * error with none of them left initialised. */
 static int sync_init(server *s)
 {
-    int rc = pthread_mutex_init(&s->inflight_lock, NULL);
+    int rc = ms_mutex_init(&s->inflight_lock, LOCK_LEAF, "inflight");
     if (rc != 0)
         return rc;
-    rc = pthread_mutex_init(&s->done_lock, NULL);
+    rc = ms_mutex_init(&s->done_lock, LOCK_LEAF, "requests done");
     if (rc == 0) {
         rc = clock_cond_init(&s->done_cond);
         if (rc == 0)
             return 0;
-        pthread_mutex_destroy(&s->done_lock);
+        ms_mutex_destroy(&s->done_lock);
     }
-    pthread_mutex_destroy(&s->inflight_lock);
+    ms_mutex_destroy(&s->inflight_lock);
     return rc;
 }
 
@@ -207,10 +207,10 @@ static void free_parts(server *s)
     sweep_jobs_destroy(s->sweeps);
     pool_destroy(s->workers);
     pthread_cond_destroy(&s->done_cond);
-    pthread_mutex_destroy(&s->done_lock);
+    ms_mutex_destroy(&s->done_lock);
     size_t leaked = budget_destroy(s->budget); /* every request_state is gone */
     MS_INVARIANT(leaked == 0);
-    pthread_mutex_destroy(&s->inflight_lock);
+    ms_mutex_destroy(&s->inflight_lock);
     free(s);
 }
 
@@ -259,14 +259,14 @@ static void wait_requests_done(server *s, double until)
     struct timespec ts;
     const double left = until - clock_mono_s();
     clock_deadline_after_ms(&ts, left > 0 ? (long)(left * 1000) : 0);
-    pthread_mutex_lock(&s->done_lock);
+    ms_mutex_lock(&s->done_lock);
     while (atomic_load(&s->active) > 0)
-        if (pthread_cond_timedwait(&s->done_cond, &s->done_lock, &ts) == ETIMEDOUT)
+        if (ms_cond_timedwait(&s->done_cond, &s->done_lock, &ts) == ETIMEDOUT)
             break;
-    pthread_mutex_unlock(&s->done_lock);
+    ms_mutex_unlock(&s->done_lock);
 }
 
-/* The numbered steps are those of http_server.h, "Shutdown". */
+/* The numbered steps are those of server/README.md, "Shutdown". */
 void server_stop(server *s)
 {
     if (!s)
@@ -289,9 +289,9 @@ void server_stop(server *s)
     const double now = clock_mono_s();                     /* 6 */
     const double grace_end = started + s->cfg.grace_s;
     wait_requests_done(s, grace_end > now + SEND_FLOOR_S ? grace_end : now + SEND_FLOOR_S);
-    pthread_mutex_lock(&s->inflight_lock);                 /* 7 */
+    ms_mutex_lock(&s->inflight_lock);                 /* 7 */
     MS_INVARIANT(s->inflight == NULL);
-    pthread_mutex_unlock(&s->inflight_lock);
+    ms_mutex_unlock(&s->inflight_lock);
     MHD_stop_daemon(s->daemon);
     if (listen_fd != MHD_INVALID_SOCKET)
         close(listen_fd);

@@ -1,6 +1,6 @@
 /*
  * mecanum-server - the simulation API and the explorer page over HTTP.
- * See http_server.h for the design and config.c (--help) for the options.
+ * See server/README.md for the design and http/config.c (--help) for the options.
  * SIGTERM/SIGINT stop it gracefully; exit status 0 after a clean stop.
  */
 #include <errno.h>

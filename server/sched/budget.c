@@ -10,10 +10,11 @@
 #include <unistd.h>
 
 #include "base/clock.h"
+#include "base/lock_order.h"
 #include "model/invariant.h"
 
 struct budget {
-    pthread_mutex_t lock;
+    ms_mutex lock;
     pthread_cond_t freed; /* broadcast on every release */
     size_t limit, used, peak;
     unsigned long long reservations, refusals;
@@ -26,12 +27,12 @@ budget *budget_create(size_t limit)
     budget *b = calloc(1, sizeof *b);
     if (!b)
         return NULL;
-    if (pthread_mutex_init(&b->lock, NULL) != 0) {
+    if (ms_mutex_init(&b->lock, LOCK_LEAF, "budget") != 0) {
         free(b);
         return NULL;
     }
     if (clock_cond_init(&b->freed) != 0) { /* timed reserves are monotonic */
-        pthread_mutex_destroy(&b->lock);
+        ms_mutex_destroy(&b->lock);
         free(b);
         return NULL;
     }
@@ -53,11 +54,11 @@ static int take_locked(budget *b, size_t bytes)
 
 int budget_try_reserve(budget *b, size_t bytes)
 {
-    pthread_mutex_lock(&b->lock);
+    ms_mutex_lock(&b->lock);
     int ok = take_locked(b, bytes);
     if (!ok)
         b->refusals++;
-    pthread_mutex_unlock(&b->lock);
+    ms_mutex_unlock(&b->lock);
     return ok ? 0 : -EAGAIN;
 }
 
@@ -68,10 +69,10 @@ int budget_reserve(budget *b, size_t bytes, long timeout_ms)
     struct timespec until;
     clock_deadline_after_ms(&until, timeout_ms < 0 ? 0 : timeout_ms);
     int rc = 0;
-    pthread_mutex_lock(&b->lock);
+    ms_mutex_lock(&b->lock);
     while (!take_locked(b, bytes)) {
-        int w = timeout_ms < 0 ? pthread_cond_wait(&b->freed, &b->lock)
-                               : pthread_cond_timedwait(&b->freed, &b->lock, &until);
+        int w = timeout_ms < 0 ? ms_cond_wait(&b->freed, &b->lock)
+                               : ms_cond_timedwait(&b->freed, &b->lock, &until);
         if (w == ETIMEDOUT && !take_locked(b, bytes)) {
             b->refusals++;
             rc = -ETIMEDOUT;
@@ -80,7 +81,7 @@ int budget_reserve(budget *b, size_t bytes, long timeout_ms)
         if (w == ETIMEDOUT)
             break; /* took it on the last try */
     }
-    pthread_mutex_unlock(&b->lock);
+    ms_mutex_unlock(&b->lock);
     return rc;
 }
 
@@ -88,11 +89,11 @@ void budget_release(budget *b, size_t bytes)
 {
     if (bytes == 0)
         return;
-    pthread_mutex_lock(&b->lock);
+    ms_mutex_lock(&b->lock);
     MS_INVARIANT(bytes <= b->used);
     b->used -= bytes <= b->used ? bytes : b->used; /* release build: clamp */
     pthread_cond_broadcast(&b->freed);
-    pthread_mutex_unlock(&b->lock);
+    ms_mutex_unlock(&b->lock);
 }
 
 int budget_could_fit(const budget *b, size_t bytes)
@@ -102,9 +103,9 @@ int budget_could_fit(const budget *b, size_t bytes)
 
 size_t budget_used(budget *b)
 {
-    pthread_mutex_lock(&b->lock);
+    ms_mutex_lock(&b->lock);
     size_t u = b->used;
-    pthread_mutex_unlock(&b->lock);
+    ms_mutex_unlock(&b->lock);
     return u;
 }
 
@@ -115,13 +116,13 @@ size_t budget_limit(const budget *b)
 
 void budget_get_stats(budget *b, budget_stats *st)
 {
-    pthread_mutex_lock(&b->lock);
+    ms_mutex_lock(&b->lock);
     st->limit = b->limit;
     st->used = b->used;
     st->peak = b->peak;
     st->reservations = b->reservations;
     st->refusals = b->refusals;
-    pthread_mutex_unlock(&b->lock);
+    ms_mutex_unlock(&b->lock);
 }
 
 size_t budget_destroy(budget *b)
@@ -130,7 +131,7 @@ size_t budget_destroy(budget *b)
         return 0;
     size_t left = b->used;
     pthread_cond_destroy(&b->freed);
-    pthread_mutex_destroy(&b->lock);
+    ms_mutex_destroy(&b->lock);
     free(b);
     return left;
 }

@@ -11,6 +11,7 @@
 #include <time.h>
 
 #include "base/clock.h"
+#include "base/lock_order.h"
 #include "base/thread_name.h"
 #include "fair_queue.h"
 #include "model/invariant.h"
@@ -28,7 +29,7 @@ typedef struct batch {
 } batch;
 
 struct pool {
-    pthread_mutex_t lock;
+    ms_mutex lock;
     pthread_cond_t has_work; /* an item became ready, a batch queued, a reservation ended, shutdown */
     pthread_cond_t idle;     /* broadcast when queued + busy reaches 0 */
     fair_queue *fq;          /* batches not started */
@@ -83,7 +84,7 @@ static void start_batch(pool *p)
     if (p->budget && b->e.cost > 0) {
         p->reserving = 1;
         p->starting = b;
-        pthread_mutex_unlock(&p->lock);
+        ms_mutex_unlock(&p->lock);
         for (;;) {
             long ms = BUDGET_SLICE_MS;
             if (b->deadline > 0)
@@ -95,7 +96,7 @@ static void start_batch(pool *p)
             if ((b->deadline > 0 && clock_mono_s() >= b->deadline) || atomic_load(&p->stopping))
                 break; /* starts unreserved: its work answers "could not start in time" */
         }
-        pthread_mutex_lock(&p->lock);
+        ms_mutex_lock(&p->lock);
         p->reserving = 0;
         p->starting = NULL;
     }
@@ -115,10 +116,10 @@ static void *worker_main(void *arg)
 {
     thread_name_set("mecanum-worker");
     pool *p = arg;
-    pthread_mutex_lock(&p->lock);
+    ms_mutex_lock(&p->lock);
     for (;;) {
         while (!p->ready && (fq_length(p->fq) == 0 || p->reserving) && !atomic_load(&p->stopping))
-            pthread_cond_wait(&p->has_work, &p->lock);
+            ms_cond_wait(&p->has_work, &p->lock);
         if (!p->ready && fq_length(p->fq) > 0 && !p->reserving) {
             start_batch(p);
             continue;
@@ -126,7 +127,7 @@ static void *worker_main(void *arg)
         if (!p->ready) {
             if (fq_length(p->fq) == 0 && !p->reserving)
                 break; /* stopping and drained */
-            pthread_cond_wait(&p->has_work, &p->lock); /* another worker is reserving */
+            ms_cond_wait(&p->has_work, &p->lock); /* another worker is reserving */
             continue;
         }
         pool_item *it = p->ready;
@@ -138,14 +139,14 @@ static void *worker_main(void *arg)
         p->queued--;
         account_busy(p, clock_mono_s());
         p->busy++;
-        pthread_mutex_unlock(&p->lock);
+        ms_mutex_unlock(&p->lock);
 
         it->work(it); /* no lock held; `it` may be freed by now */
 
-        pthread_mutex_lock(&p->lock);
+        ms_mutex_lock(&p->lock);
         item_returned(p, b);
     }
-    pthread_mutex_unlock(&p->lock);
+    ms_mutex_unlock(&p->lock);
     return NULL;
 }
 
@@ -153,7 +154,7 @@ static void *worker_main(void *arg)
  * none of them left initialised. */
 static int sync_init(pool *p)
 {
-    int rc = pthread_mutex_init(&p->lock, NULL);
+    int rc = ms_mutex_init(&p->lock, LOCK_LEAF, "pool");
     if (rc != 0)
         return rc;
     rc = pthread_cond_init(&p->has_work, NULL);
@@ -163,7 +164,7 @@ static int sync_init(pool *p)
             return 0;
         pthread_cond_destroy(&p->has_work);
     }
-    pthread_mutex_destroy(&p->lock);
+    ms_mutex_destroy(&p->lock);
     return rc;
 }
 
@@ -201,16 +202,16 @@ int pool_create(size_t workers, size_t capacity, pool **out)
 
 void pool_attach_budget(pool *p, budget *b)
 {
-    pthread_mutex_lock(&p->lock);
+    ms_mutex_lock(&p->lock);
     p->budget = b;
-    pthread_mutex_unlock(&p->lock);
+    ms_mutex_unlock(&p->lock);
 }
 
 void pool_set_client_cap(pool *p, size_t batches)
 {
-    pthread_mutex_lock(&p->lock);
+    ms_mutex_lock(&p->lock);
     p->client_cap = batches;
-    pthread_mutex_unlock(&p->lock);
+    ms_mutex_unlock(&p->lock);
 }
 
 /* Lock held: why the batch cannot be queued now, or 0. */
@@ -246,7 +247,7 @@ int pool_submit_fair(pool *p, const pool_batch_opts *o, pool_item **items, size_
         items[i]->batch = b;
         items[i]->reserved = 0;
     }
-    pthread_mutex_lock(&p->lock);
+    ms_mutex_lock(&p->lock);
     int rc = refusal(p, o, n);
     if (rc == 0)
         rc = fq_push(p->fq, o->client, &b->e);
@@ -256,7 +257,7 @@ int pool_submit_fair(pool *p, const pool_batch_opts *o, pool_item **items, size_
     } else if (rc != -EPIPE && rc != -ENOMEM) {
         p->rejected++;
     }
-    pthread_mutex_unlock(&p->lock);
+    ms_mutex_unlock(&p->lock);
     if (rc != 0)
         free(b);
     return rc;
@@ -275,11 +276,11 @@ int pool_submit(pool *p, pool_item *item)
 
 double pool_estimate_wait(pool *p, const char *client)
 {
-    pthread_mutex_lock(&p->lock);
+    ms_mutex_lock(&p->lock);
     double rate = p->busy_s > 0 ? p->done_batches / p->busy_s : 0;
     double ahead = (double)fq_entries_ahead(p->fq, client);
     int idle = p->busy < p->nthreads && fq_length(p->fq) == 0;
-    pthread_mutex_unlock(&p->lock);
+    ms_mutex_unlock(&p->lock);
     return idle || rate <= 0 ? 0 : ahead / rate;
 }
 
@@ -287,7 +288,7 @@ int pool_request_place(pool *p, const char *client, const char *id, size_t *ahea
 {
     char key[FQ_KEY_MAX + 1];
     snprintf(key, sizeof key, "%s", client ? client : "");
-    pthread_mutex_lock(&p->lock);
+    ms_mutex_lock(&p->lock);
     const double rate = p->busy_s > 0 ? p->done_batches / p->busy_s : 0;
     long place = fq_place(p->fq, key, id);
     const int starting = p->starting != NULL;
@@ -295,7 +296,7 @@ int pool_request_place(pool *p, const char *client, const char *id, size_t *ahea
         place = 0; /* popped, waiting for its memory: next to start */
     else if (place >= 0 && starting)
         place++;
-    pthread_mutex_unlock(&p->lock);
+    ms_mutex_unlock(&p->lock);
     if (place < 0)
         return 0;
     *ahead = (size_t)place;
@@ -305,10 +306,10 @@ int pool_request_place(pool *p, const char *client, const char *id, size_t *ahea
 
 void pool_shutdown(pool *p)
 {
-    pthread_mutex_lock(&p->lock);
+    ms_mutex_lock(&p->lock);
     atomic_store(&p->stopping, 1);
     pthread_cond_broadcast(&p->has_work);
-    pthread_mutex_unlock(&p->lock);
+    ms_mutex_unlock(&p->lock);
 }
 
 int pool_wait_idle(pool *p, long timeout_ms)
@@ -316,22 +317,22 @@ int pool_wait_idle(pool *p, long timeout_ms)
     struct timespec until;
     clock_deadline_after_ms(&until, timeout_ms < 0 ? 0 : timeout_ms);
     int rc = 0;
-    pthread_mutex_lock(&p->lock);
+    ms_mutex_lock(&p->lock);
     while (p->queued + p->busy > 0) {
         if (timeout_ms < 0) {
-            pthread_cond_wait(&p->idle, &p->lock);
-        } else if (pthread_cond_timedwait(&p->idle, &p->lock, &until) == ETIMEDOUT) {
+            ms_cond_wait(&p->idle, &p->lock);
+        } else if (ms_cond_timedwait(&p->idle, &p->lock, &until) == ETIMEDOUT) {
             rc = p->queued + p->busy > 0 ? -ETIMEDOUT : 0;
             break;
         }
     }
-    pthread_mutex_unlock(&p->lock);
+    ms_mutex_unlock(&p->lock);
     return rc;
 }
 
 void pool_get_stats(pool *p, pool_stats *st)
 {
-    pthread_mutex_lock(&p->lock);
+    ms_mutex_lock(&p->lock);
     account_busy(p, clock_mono_s());
     st->workers = p->nthreads;
     st->capacity = p->capacity;
@@ -342,7 +343,7 @@ void pool_get_stats(pool *p, pool_stats *st)
     st->rejected = p->rejected;
     st->batches_per_s = p->busy_s > 0 ? p->done_batches / p->busy_s : 0;
     st->cost_per_s = p->busy_s > 0 ? p->done_cost / p->busy_s : 0;
-    pthread_mutex_unlock(&p->lock);
+    ms_mutex_unlock(&p->lock);
 }
 
 void pool_destroy(pool *p)
@@ -354,7 +355,7 @@ void pool_destroy(pool *p)
         pthread_join(p->threads[i], NULL);
     pthread_cond_destroy(&p->idle);
     pthread_cond_destroy(&p->has_work);
-    pthread_mutex_destroy(&p->lock);
+    ms_mutex_destroy(&p->lock);
     fq_destroy(p->fq);
     free(p->threads);
     free(p);

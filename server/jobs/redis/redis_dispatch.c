@@ -162,27 +162,27 @@ static void point_work(pool_item *item)
     rpoint *p = (rpoint *)item;
     redis_jobs *r = p->r;
     p->rc = sweep_run_point(&p->job->sw, p->k, &p->err);
-    pthread_mutex_lock(&r->lock);
+    ms_mutex_lock(&r->lock);
     r->in_pool--;
     p->next = r->done;
     r->done = p;
     pthread_cond_signal(&r->wake);
-    pthread_mutex_unlock(&r->lock);
+    ms_mutex_unlock(&r->lock);
 }
 
 /* Hands p to the pool; 0, or the pool's refusal (p is then the caller's). */
 static int submit_point(redis_jobs *r, rpoint *p)
 {
-    pthread_mutex_lock(&r->lock);
+    ms_mutex_lock(&r->lock);
     r->in_pool++;
-    pthread_mutex_unlock(&r->lock);
+    ms_mutex_unlock(&r->lock);
     const pool_batch_opts opts = {.client = p->job->points_key};
     pool_item *item = &p->item;
     int rc = pool_submit_fair(r->workers, &opts, &item, 1);
     if (rc != 0) {
-        pthread_mutex_lock(&r->lock);
+        ms_mutex_lock(&r->lock);
         r->in_pool--;
-        pthread_mutex_unlock(&r->lock);
+        ms_mutex_unlock(&r->lock);
     }
     return rc;
 }
@@ -410,10 +410,10 @@ static int settle_failed(redis_jobs *r, rpoint *p)
 /* The points the workers handed back since last time. */
 static rpoint *take_done(redis_jobs *r)
 {
-    pthread_mutex_lock(&r->lock);
+    ms_mutex_lock(&r->lock);
     rpoint *list = r->done;
     r->done = NULL;
-    pthread_mutex_unlock(&r->lock);
+    ms_mutex_unlock(&r->lock);
     return list;
 }
 
@@ -451,9 +451,9 @@ static int write_due(redis_jobs *r)
     const double now = clock_mono_s();
     if (!r->written || now < r->retry_at)
         return 0;
-    pthread_mutex_lock(&r->lock);
+    ms_mutex_lock(&r->lock);
     const int pool_empty = r->in_pool == 0;
-    pthread_mutex_unlock(&r->lock);
+    ms_mutex_unlock(&r->lock);
     return r->nwritten >= r->cfg.batch || pool_empty || atomic_load(&r->stopping) ||
            now - r->written->done_at >= WRITE_WAIT_S;
 }
@@ -469,13 +469,13 @@ static int write_back(redis_jobs *r)
             written_push(r, p);
         } else if (settle_failed(r, p) == -ENOTCONN) {
             p->next = list; /* back for next time, in any order */
-            pthread_mutex_lock(&r->lock);
+            ms_mutex_lock(&r->lock);
             rpoint *tail = p;
             while (tail->next)
                 tail = tail->next;
             tail->next = r->done;
             r->done = p;
-            pthread_mutex_unlock(&r->lock);
+            ms_mutex_unlock(&r->lock);
             return -1;
         } else {
             untake(r, p);
@@ -779,10 +779,10 @@ static void pause_s(redis_jobs *r, double s)
 {
     struct timespec until;
     clock_deadline_after_ms(&until, (long)(s * 1000));
-    pthread_mutex_lock(&r->lock);
-    while (!atomic_load(&r->stopping) && pthread_cond_timedwait(&r->wake, &r->lock, &until) == 0) {
+    ms_mutex_lock(&r->lock);
+    while (!atomic_load(&r->stopping) && ms_cond_timedwait(&r->wake, &r->lock, &until) == 0) {
     }
-    pthread_mutex_unlock(&r->lock);
+    ms_mutex_unlock(&r->lock);
 }
 
 /* With nothing held: waits up to IDLE_MS in Redis for a job submitted
@@ -820,12 +820,12 @@ static int wait_done(redis_jobs *r, long ms)
 {
     struct timespec until;
     clock_deadline_after_ms(&until, ms);
-    pthread_mutex_lock(&r->lock);
+    ms_mutex_lock(&r->lock);
     if (!r->done && !r->kick && !atomic_load(&r->stopping))
-        pthread_cond_timedwait(&r->wake, &r->lock, &until);
+        ms_cond_timedwait(&r->wake, &r->lock, &until);
     const int kicked = r->kick;
     r->kick = 0;
-    pthread_mutex_unlock(&r->lock);
+    ms_mutex_unlock(&r->lock);
     return kicked;
 }
 
@@ -861,9 +861,9 @@ static void stop_points(redis_jobs *r)
 
 static int pool_has_points(redis_jobs *r)
 {
-    pthread_mutex_lock(&r->lock);
+    ms_mutex_lock(&r->lock);
     const int any = r->in_pool > 0;
-    pthread_mutex_unlock(&r->lock);
+    ms_mutex_unlock(&r->lock);
     return any;
 }
 

@@ -210,7 +210,7 @@ int redis_jobs_submit(redis_jobs *r, const sweep *s, const char *client, char *i
     char *spec = encode_spec(s);
     if (!spec)
         return -ENOMEM;
-    pthread_mutex_lock(&r->req_lock);
+    ms_mutex_lock(&r->req_lock);
     int rc = admit(r, s, spec, client, id);
     if (rc == 0) {
         rc = enqueue_points(r, id, s->points);
@@ -225,13 +225,13 @@ int redis_jobs_submit(redis_jobs *r, const sweep *s, const char *client, char *i
         if (w)
             freeReplyObject(w);
     }
-    pthread_mutex_unlock(&r->req_lock);
+    ms_mutex_unlock(&r->req_lock);
     free(spec);
     if (rc == 0) { /* and this one, should its dispatcher be busy rather than waiting in Redis */
-        pthread_mutex_lock(&r->lock);
+        ms_mutex_lock(&r->lock);
         r->kick = 1;
         pthread_cond_signal(&r->wake);
-        pthread_mutex_unlock(&r->lock);
+        ms_mutex_unlock(&r->lock);
     }
     return rc;
 }
@@ -323,9 +323,9 @@ static int read_info(redis_jobs *r, const char *id, sweep_job_info *info)
 
 int redis_jobs_info(redis_jobs *r, const char *id, sweep_job_info *info)
 {
-    pthread_mutex_lock(&r->req_lock);
+    ms_mutex_lock(&r->req_lock);
     int rc = read_info(r, id, info);
-    pthread_mutex_unlock(&r->req_lock);
+    ms_mutex_unlock(&r->req_lock);
     return rc;
 }
 
@@ -365,7 +365,7 @@ int redis_jobs_result(redis_jobs *r, const char *id, sweep_job_info *info, char 
     char hash[RK_KEY_MAX], cells[RK_KEY_MAX];
     redis_job_key(hash, "job", id);
     redis_job_key(cells, "cells", id);
-    pthread_mutex_lock(&r->req_lock);
+    ms_mutex_lock(&r->req_lock);
     int rc = read_info(r, id, info);
     redisReply *spec = NULL, *grid = NULL;
     if (rc == 0 && info->status != SWEEP_DONE)
@@ -375,7 +375,7 @@ int redis_jobs_result(redis_jobs *r, const char *id, sweep_job_info *info, char 
         grid = spec ? redis_conn_cmd(&r->req, "GET %s", cells) : NULL;
         rc = spec && grid ? 0 : -ENOTCONN;
     }
-    pthread_mutex_unlock(&r->req_lock);
+    ms_mutex_unlock(&r->req_lock);
     if (rc == 0)
         rc = encode_result(r, spec, grid, body, len); /* decoding: no lock needed */
     if (spec)
@@ -394,7 +394,7 @@ int redis_jobs_cancel(redis_jobs *r, const char *id, sweep_job_info *info)
     redis_job_key(cells, "cells", id);
     redis_job_key(seen, "seen", id);
     redis_job_key(stream, "points", id);
-    pthread_mutex_lock(&r->req_lock);
+    ms_mutex_lock(&r->req_lock);
     int rc = read_info(r, id, info);
     if (rc == 0) {
         const char *argv[] = {"EVAL", FORGET_LUA, "5", hash, cells, seen, stream, RK_JOBS, id};
@@ -410,7 +410,7 @@ int redis_jobs_cancel(redis_jobs *r, const char *id, sweep_job_info *info)
                 read_info(r, id, info);
         }
     }
-    pthread_mutex_unlock(&r->req_lock);
+    ms_mutex_unlock(&r->req_lock);
     return rc;
 }
 
@@ -419,9 +419,9 @@ int redis_jobs_cancel(redis_jobs *r, const char *id, sweep_job_info *info)
 void redis_jobs_write_metrics(redis_jobs *r, outbuf *b)
 {
     size_t in_pool;
-    pthread_mutex_lock(&r->lock);
+    ms_mutex_lock(&r->lock);
     in_pool = r->in_pool;
-    pthread_mutex_unlock(&r->lock);
+    ms_mutex_unlock(&r->lock);
     outbuf_printf(b,
                   "# HELP mecanum_redis_up 1 while the connection to Redis works.\n"
                   "# TYPE mecanum_redis_up gauge\n"
@@ -474,17 +474,17 @@ void redis_jobs_config_sizes(redis_jobs_config *cfg, unsigned workers, const cha
  * none of them left initialised. */
 static int sync_init(redis_jobs *r)
 {
-    int rc = pthread_mutex_init(&r->lock, NULL);
+    int rc = ms_mutex_init(&r->lock, LOCK_LEAF, "redis jobs");
     if (rc != 0)
         return rc;
-    rc = pthread_mutex_init(&r->req_lock, NULL);
+    rc = ms_mutex_init(&r->req_lock, LOCK_REDIS_REQUEST, "redis request");
     if (rc == 0) {
         rc = clock_cond_init(&r->wake);
         if (rc == 0)
             return 0;
-        pthread_mutex_destroy(&r->req_lock);
+        ms_mutex_destroy(&r->req_lock);
     }
-    pthread_mutex_destroy(&r->lock);
+    ms_mutex_destroy(&r->lock);
     return rc;
 }
 
@@ -528,9 +528,9 @@ void redis_jobs_stop(redis_jobs *r)
     if (!r)
         return;
     atomic_store(&r->stopping, 1);
-    pthread_mutex_lock(&r->lock);
+    ms_mutex_lock(&r->lock);
     pthread_cond_signal(&r->wake);
-    pthread_mutex_unlock(&r->lock);
+    ms_mutex_unlock(&r->lock);
     if (r->thread_started)
         pthread_join(r->thread, NULL);
     r->thread_started = 0;
@@ -546,8 +546,8 @@ void redis_jobs_destroy(redis_jobs *r)
     redis_resolver_free(r->resolver);
     free(r->order);
     pthread_cond_destroy(&r->wake);
-    pthread_mutex_destroy(&r->req_lock);
-    pthread_mutex_destroy(&r->lock);
+    ms_mutex_destroy(&r->req_lock);
+    ms_mutex_destroy(&r->lock);
     free(r);
 }
 

@@ -68,7 +68,10 @@
  * thread-safe); the dispatcher's connection is touched by its thread only.
  * `lock` guards the local job cache, the done list and the counters; it is
  * never held while a point runs, while talking to Redis or while
- * submitting to the pool.  The two locks are never held together.
+ * submitting to the pool.  The two locks are never held together.  In
+ * the lock order (server/README.md) `req_lock` is the outermost lock of
+ * the server (LOCK_REDIS_REQUEST): a connect under it reads the
+ * resolver's address, whose lock nests inside; `lock` is a leaf.
  *
  * Ownership: redis_jobs_submit copies what it needs; the caller keeps *s.
  * Results are malloc'd copies the caller frees.

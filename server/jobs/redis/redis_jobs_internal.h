@@ -11,6 +11,7 @@
 #include <stdio.h>
 #include <time.h>
 
+#include "base/lock_order.h"
 #include "sched/fair_queue.h"
 #include "redis_conn.h"
 #include "redis_jobs.h"
@@ -64,7 +65,7 @@ struct redis_jobs {
     int thread_started;
     atomic_int stopping;
     /* lock guards `done`, `in_pool` (workers hand points back) and `kick` */
-    pthread_mutex_t lock;
+    ms_mutex lock;
     pthread_cond_t wake;
     rpoint *done;
     size_t in_pool;
@@ -83,7 +84,7 @@ struct redis_jobs {
     char submitted_seen[48]; /* the last entry of RK_SUBMITTED read */
     double next_claim, next_poll, next_heartbeat;
     /* the HTTP side's, under req_lock */
-    pthread_mutex_t req_lock;
+    ms_mutex req_lock;
     redis_conn req;
     /* /metrics */
     atomic_ulong computed, claimed, skipped, failed_points, cancels_seen, failed_jobs;

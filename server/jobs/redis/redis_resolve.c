@@ -13,10 +13,11 @@
 #include <sys/socket.h>
 
 #include "base/clock.h"
+#include "base/lock_order.h"
 
 struct redis_resolver {
     char host[256];
-    pthread_mutex_t lock; /* guards everything below */
+    ms_mutex lock; /* guards everything below */
     int refs;             /* the owner's, and a running lookup's */
     int running;
     double started;       /* clock_mono_s() of the last lookup's start */
@@ -50,9 +51,9 @@ static int lookup(const char *host, char *out, size_t cap)
 static void unref_locked(redis_resolver *r)
 {
     const int left = --r->refs;
-    pthread_mutex_unlock(&r->lock);
+    ms_mutex_unlock(&r->lock);
     if (left == 0) {
-        pthread_mutex_destroy(&r->lock);
+        ms_mutex_destroy(&r->lock);
         free(r);
     }
 }
@@ -62,7 +63,7 @@ static void *lookup_main(void *arg)
     redis_resolver *r = arg;
     char addr[INET6_ADDRSTRLEN] = "";
     const int rc = lookup(r->host, addr, sizeof addr); /* r->host is never written after creation */
-    pthread_mutex_lock(&r->lock);
+    ms_mutex_lock(&r->lock);
     r->running = 0;
     r->done++;
     if (rc == 0) {
@@ -97,7 +98,7 @@ int redis_resolver_new(const char *host, redis_resolver **out)
     snprintf(r->host, sizeof r->host, "%s", host);
     if (is_numeric(host))
         snprintf(r->addr, sizeof r->addr, "%s", host);
-    const int rc = pthread_mutex_init(&r->lock, NULL);
+    const int rc = ms_mutex_init(&r->lock, LOCK_REDIS_RESOLVER, "redis resolver");
     if (rc != 0) {
         free(r);
         return -rc;
@@ -109,10 +110,10 @@ int redis_resolver_new(const char *host, redis_resolver **out)
 
 int redis_resolver_addr(redis_resolver *r, char *out, size_t cap)
 {
-    pthread_mutex_lock(&r->lock);
+    ms_mutex_lock(&r->lock);
     const int have = r->addr[0] != '\0';
     snprintf(out, cap, "%s", r->addr);
-    pthread_mutex_unlock(&r->lock);
+    ms_mutex_unlock(&r->lock);
     return have;
 }
 
@@ -121,37 +122,37 @@ int redis_resolver_refresh(redis_resolver *r, double min_gap_s)
     if (is_numeric(r->host))
         return 0;
     const double now = clock_mono_s();
-    pthread_mutex_lock(&r->lock);
+    ms_mutex_lock(&r->lock);
     if (r->running || (r->done > 0 && now - r->started < min_gap_s)) {
-        pthread_mutex_unlock(&r->lock);
+        ms_mutex_unlock(&r->lock);
         return 0;
     }
     pthread_t t;
     r->refs++; /* the lookup's; it drops it under the lock */
     if (pthread_create(&t, NULL, lookup_main, r) != 0) {
         r->refs--; /* tried again on the next refresh */
-        pthread_mutex_unlock(&r->lock);
+        ms_mutex_unlock(&r->lock);
         return 0;
     }
     pthread_detach(t);
     r->running = 1;
     r->started = now;
-    pthread_mutex_unlock(&r->lock);
+    ms_mutex_unlock(&r->lock);
     return 1;
 }
 
 void redis_resolver_counts(redis_resolver *r, unsigned long *done, unsigned long *failed)
 {
-    pthread_mutex_lock(&r->lock);
+    ms_mutex_lock(&r->lock);
     *done = r->done;
     *failed = r->failed;
-    pthread_mutex_unlock(&r->lock);
+    ms_mutex_unlock(&r->lock);
 }
 
 void redis_resolver_free(redis_resolver *r)
 {
     if (!r)
         return;
-    pthread_mutex_lock(&r->lock);
+    ms_mutex_lock(&r->lock);
     unref_locked(r);
 }
