@@ -189,3 +189,10 @@ add_executable(test_lock_order test_lock_order.c)
 target_link_libraries(test_lock_order PRIVATE mecanum_base)
 add_test(NAME test_lock_order COMMAND test_lock_order)
 set_tests_properties(test_lock_order PROPERTIES SKIP_RETURN_CODE 77)
+
+# The layer check fails on an upward include or a cycle (a changed copy of
+# the tree); no C function is over 80 lines.
+add_test(NAME test_layers COMMAND ${CMAKE_COMMAND} -DROOT=${CMAKE_SOURCE_DIR}
+         -DWORK=${CMAKE_CURRENT_BINARY_DIR}/test_layers -P ${CMAKE_CURRENT_SOURCE_DIR}/test_layers.cmake)
+add_test(NAME test_function_length COMMAND bash -c
+         "'${CMAKE_CURRENT_SOURCE_DIR}/check_function_length.sh' --self-test && '${CMAKE_CURRENT_SOURCE_DIR}/check_function_length.sh' '${CMAKE_SOURCE_DIR}'")
