@@ -1,7 +1,7 @@
 /*
  * request.h - JSON request bodies to model requests.
  *
- * One body shape serves the CLI and the server (see README "Request"):
+ * One body shape serves the CLI and the server (see docs/api.md, "Request"):
  *   {"model"|"models", "robot", "torques", "initial", "t_end", "samples", "solver"}
  * Decoding is strict: unknown fields, duplicate keys, wrong types, non-finite
  * or out-of-range numbers are rejected with an api_error naming the field in

@@ -4,7 +4,7 @@
  *   mecanum-sim simulate [--csv] [FILE|-]
  *   mecanum-sim compare  [--csv] [FILE|-]
  *
- * Reads one request (README "Request"), prints the response on stdout.
+ * Reads one request (docs/api.md, "Request"), prints the response on stdout.
  * Exit status: 0 success; 2 invalid input (error JSON on stderr, naming the
  * field); 1 solver failure or internal error (error JSON on stderr).
  */
@@ -21,7 +21,7 @@ static void usage(FILE *f)
 {
     fputs("usage: mecanum-sim simulate|compare [--csv] [FILE|-]\n"
           "  Reads a JSON request from FILE (or standard input) and prints the\n"
-          "  trajectory as JSON, or as CSV with --csv.  See README.md.\n"
+          "  trajectory as JSON, or as CSV with --csv.  See docs/api.md.\n"
           "exit status: 0 ok, 2 invalid input, 1 solver or internal failure\n",
           f);
 }

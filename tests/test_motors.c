@@ -166,7 +166,7 @@ static void energy_balance(void)
             /* the integrals E, Q and the state behind T each carry a global
              * error of a small multiple of rtol = 1e-10 relative to their
              * size; 1e-7 of the energies leaves a factor 1000 */
-            /* other_loss is defined as the remainder of the balance (README):
+            /* other_loss is defined as the remainder of the balance (docs/models.md):
              * this pins that definition, it tests no physics; the physics is
              * the next check, against the closed form other = ratio x dT */
             CHECK(imbalance <= 1e-12 * scale);
