@@ -1,20 +1,21 @@
 // mecanum-sim explorer: motors instead of torques (issue 15), on the page.
 //
-// The form's "Drive" choice is torques (app.js's torque editor), motor
-// voltages, or a commanded velocity with a PI speed controller per wheel and
-// a battery; both motor modes share the motor's data-sheet constants.  The
-// voltage and twist profiles use app.js's profile editor (PROFILES below are
-// merged into app.js's), so knot tables work the same everywhere.  An
-// optional grip check (friction) works with any drive.  This module reads
-// and fills that part of the request, names its fields in the student's
-// words, and draws the plots only a drive run has (voltages, currents,
-// energy terms, speed tracking, grip needed) and the slip-onset marker.
-//
-// An ES module in a cycle with app.js (as map.js is): app.js evaluates after
-// this file and may use its exports at once; this file uses app.js's
-// bindings only inside functions called after both are evaluated.
-import { $, app, MODELS, LABEL, COLOR, WHEEL_DASH, PROFILES, numberInput, num, fieldEl, renderProfile,
-  readProfile, watchProfileType, baseLayout, line } from './app.js';
+// The form's "Drive" choice is torques (the torque editor), motor voltages,
+// or a commanded velocity with a PI speed controller per wheel and a
+// battery; both motor modes share the motor's data-sheet constants.  The
+// voltage and twist profiles use the page's one profile editor
+// (profiles.js, which holds their specs), so knot tables work the same
+// everywhere.  An optional grip check (friction) works with any drive.  This
+// module reads and fills that part of the request, names its fields in the
+// student's words, and draws the plots only a drive run has (voltages,
+// currents, energy terms, speed tracking, grip needed) and the slip-onset
+// marker.
+import { $, fieldEl, numberInput } from './dom.js';
+import { app } from './state.js';
+import { MODELS, LABEL, COLOR, WHEEL_DASH } from './models.js';
+import { num } from './form_numbers.js';
+import { PROFILES, renderProfile, readProfile, watchProfileType } from './profiles.js';
+import { baseLayout, line } from './plot_config.js';
 
 // Data-sheet constants at the motor shaft, with the defaults of FIRST's CIM
 // motor (FR801-001: README "Motors") behind the presets' 10.71:1 gearbox.
@@ -27,25 +28,6 @@ export const MOTOR = [
 const CONTROLLER = [['kp', 'V s/rad', 0.5, 'kp, proportional gain'], ['ki', 'V/rad', 5, 'ki, integral gain']];
 const BATTERY = ['battery_voltage', 'V', 12, 'battery voltage'];
 const FRICTION = [['mu', '', 0.7, 'μ, tyre friction coefficient'], ['g', 'm/s²', 9.81, 'g, gravity']];
-
-const wheelCols = (sym, unit, what) => [1, 2, 3, 4].map((i) =>
-  ({ head: `${sym}${i}`, label: `${sym}${i}`, unit, word: `${sym}${i} (${what} of wheel M${i})` }));
-// The drive's profiles, for app.js's profile editor (see PROFILES there).
-export const DRIVE_PROFILES = {
-  'drive.voltage': {
-    prefix: 'drive.voltage', editor: 'voltage-editor', select: 'voltage-type', rows: 'voltage-rows', knot: 'voltage knot',
-    unit: 'V', columns: wheelCols('V', 'V', 'the motor voltage'), // every type, as torques
-    example: { constant: [12, 10, 8, 11], knots: [[0, 0, 0, 0], [12, 12, 12, 12]], amplitude: 6 },
-  },
-  'drive.command.twist': {
-    prefix: 'drive.command.twist', editor: 'twist-editor', select: 'twist-type', rows: 'twist-rows', knot: 'command knot',
-    unit: '', types: ['constant', 'piecewise_constant', 'piecewise_linear'], columns: [ // no sine for a twist
-      { head: 'v_ξ (m/s)', label: 'v_ξ forward', unit: 'm/s', word: 'v_ξ (the commanded forward speed)' },
-      { head: 'v_η (m/s)', label: 'v_η to the left', unit: 'm/s', word: 'v_η (the commanded sideways speed)' },
-      { head: 'ω (rad/s)', label: 'ω turning', unit: 'rad/s', word: 'ω (the commanded turn rate)' }],
-    example: { constant: [1, 0, 0], knots: [[0, 0, 0], [1, 0, 0]], amplitude: 0 },
-  },
-};
 
 // ---------- the form ----------
 
@@ -81,7 +63,7 @@ export function initDriveForm() {
   $('controller-feedforward').checked = true;
   for (const [k, unit, def, help] of FRICTION)
     $('friction-fields').appendChild(numberInput(`friction.${k}`, def, help, unit, `friction-${k}`));
-  for (const spec of Object.values(DRIVE_PROFILES)) {
+  for (const spec of [PROFILES['drive.voltage'], PROFILES['drive.command.twist']]) {
     watchProfileType(spec);
     renderProfile(spec, { type: 'constant', values: spec.example.constant.slice() });
   }
@@ -317,7 +299,7 @@ function figureFor(p) {
 export const drivePlotIds = () => [...document.querySelectorAll('#results .drive-fig .plot')].map((d) => d.id);
 
 // Draws the plots the response has and removes the others; `cfg(id)` is
-// app.js's Plotly config for a plot.
+// the comparison's Plotly config for a plot (results.js).
 export function showDrivePlots(result, cfg) {
   const runs = result.runs, names = MODELS.filter((m) => runs[m]);
   const first = runs[names[0]].series;
@@ -355,7 +337,7 @@ export function slipOnset(result) {
   return typeof t === 'number' ? t : null;
 }
 
-// The slip marker for every time plot (kept by app.js's cursor moves).
+// The slip marker for every time plot (kept by the cursor moves: time_plots.js).
 export function slipMarkers(result) {
   const t = slipOnset(result);
   if (t === null) return [];

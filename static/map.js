@@ -8,14 +8,18 @@
 // of rows answered.  The paper's coincidence conditions are drawn over the
 // map; clicking a cell opens that scenario in the comparison view.
 //
-// An ES module: what it uses from app.js is imported by name below.  app.js
-// imports initMap and mapFromUrl and calls them from its init(), after both
-// modules are evaluated (the two import each other; nothing here touches
-// app.js's bindings at evaluation time).
-import {
-  $, app, COLOR, ROBOT, INITIAL, readRequest, fillForm, compactRequest, toJSON, encodeScenario, decodeScenario,
-  clearFieldErrors, showFieldError, retryDelay, runScenario, baseLayout, plotConfig, download, apiVersion,
-} from './app.js';
+// The comparison view is not imported: initMap takes the function that runs
+// the form's scenario there, for a cell's click-through.
+import { $ } from './dom.js';
+import { app } from './state.js';
+import { COLOR, ROBOT, INITIAL } from './models.js';
+import { readRequest, fillForm } from './form.js';
+import { compactRequest, toJSON, encodeScenario, decodeScenario } from './scenario.js';
+import { clearFieldErrors, showFieldError } from './field_errors.js';
+import { retryDelay } from './api.js';
+import { baseLayout, plotConfig } from './plot_config.js';
+import { download } from './download.js';
+import { apiVersion } from './provenance.js';
 import { metricFloor } from './accuracy.js';
 import { captionedPng, captionFromHeader } from './png_export.js';
 import { driveKind, driveMapParameters } from './drive.js';
@@ -48,6 +52,9 @@ function mapParameters(torqueType) {
 }
 
 const mapState = { limits: null, running: null, result: null, lines: [], requests: 0 };
+// runComparison(): runs the form's scenario in the comparison view, where a
+// cell's click-through has just put it.
+let runComparison = () => {}; // set by initMap
 
 function showView(name) {
   const map = name === 'map';
@@ -133,7 +140,7 @@ async function postSweep(body, signal, path = '/api/v1/sweep') {
       method: 'POST', body, signal, headers: { 'Content-Type': 'application/json', Accept: 'application/json' },
     });
     if (resp.status !== 503 || attempt >= 8) return resp;
-    const wait = retryDelay(attempt, resp.headers.get('Retry-After')); // app.js: Retry-After plus jitter
+    const wait = retryDelay(attempt, resp.headers.get('Retry-After')); // api.js: Retry-After plus jitter
     mapStatus(`The server is busy; retrying a part of the map in ${wait.toFixed(1)} s…`, 'busy');
     await new Promise((r, j) => {
       const t = setTimeout(r, wait * 1000);
@@ -551,11 +558,11 @@ function openCell(x, y) {
   fillForm(req);
   showView('compare');
   app.presetId = null;
-  runScenario();
+  runComparison();
 }
 
 // A shared map link (#map=...): the base into the form, the sweep into the
-// map form, then run it.  Called by app.js's init instead of the first preset.
+// map form, then run it.  app.js opens it instead of the first preset.
 export async function mapFromUrl() {
   const m = /#map=([A-Za-z0-9_-]+)/.exec(location.hash);
   if (!m) return false;
@@ -617,7 +624,8 @@ function markCell(res) {
   mapStatus(`Cell x = ${+x.toPrecision(6)}${res.axes.length > 1 ? `, y = ${+y.toPrecision(6)}` : ''}: ${value}. Enter opens it.`);
 }
 
-export function initMap() {
+export function initMap(options) {
+  runComparison = options.runComparison;
   app.map = mapState; // for the browser tests
   $('tab-compare').addEventListener('click', () => showView('compare'));
   $('tab-map').addEventListener('click', () => showView('map'));

@@ -11,7 +11,7 @@
 // caption(gd): async, the lines under the plot, e.g. a CSV export's "# "
 // header (captionFromHeader turns one into lines).  Plotly is the page's
 // global (a classic script evaluated before the modules).
-import { download } from './app.js';
+import { download } from './download.js';
 
 export const PNG_TITLE = 'Download plot as a PNG';
 const FONT_PX = 12;      // caption text, in CSS pixels (times the export scale)

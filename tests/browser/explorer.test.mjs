@@ -844,7 +844,7 @@ test('ES modules with explicit imports: no page globals, no window hand-off betw
     .filter((g) => g in window));
   assert.deepEqual(globals, []);
   const map = readFileSync(join(STATIC, 'map.js'), 'utf8');
-  assert.match(map, /^import \{[^}]*readRequest[^}]*\} from '\.\/app\.js';$/m);
+  assert.match(map, /^import \{[^}]*readRequest[^}]*\} from '\.\/form\.js';$/m);
   assert.doesNotMatch(map + readFileSync(join(STATIC, 'app.js'), 'utf8'), /window\.mecanumMapFromUrl/);
   assert.deepEqual(problems, []);
   await context.close();

@@ -1,0 +1,141 @@
+// mecanum-sim explorer: the comparison's plots and its summary of the
+// divergence, drawn from a run's response; values below what the solver
+// resolves are drawn as zero on axes that say so (accuracy.js).
+import { $ } from './dom.js';
+import { app } from './state.js';
+import { MODELS, COLOR, LABEL, WHEEL_DASH } from './models.js';
+import { maxAbs, noiseFloor, displacement, resolved } from './accuracy.js';
+import { baseLayout, plotConfig, line } from './plot_config.js';
+import { exportName } from './provenance.js';
+import { showDrivePlots, commandedPathTrace, slipMarkers, showSlipNote, showDriveNotes } from './drive.js';
+import { setFrame } from './animation.js';
+
+// A line of unresolved values is flat and says so in its name; when every
+// line on an axis is, the axis is fixed at +-floor and its title says so.
+function markUnresolved(layout, traces, axisNames = ['yaxis', 'yaxis2']) {
+  for (const ax of axisNames) {
+    const ref = ax === 'yaxis' ? undefined : `y${ax.slice(5)}`;
+    const on = traces.filter((t) => t.yaxis === ref || (ax === 'yaxis' && !t.yaxis));
+    if (!on.length || !on.every((t) => t.meta && t.meta.zero)) continue;
+    const f = Math.max(...on.map((t) => t.meta.floor));
+    const c = on[0].meta.offset || 0;
+    layout[ax] = Object.assign(layout[ax] || {}, { range: [c - f, c + f], tickvals: [c], ticktext: [String(+c.toPrecision(6))], automargin: true });
+    layout[ax].title = { text: `${(layout[ax].title && layout[ax].title.text) || ''}: zero to solver accuracy` };
+  }
+}
+
+function lineResolved(name, model, x, r, extra) {
+  const t = line(r.zero ? `${name} = 0 to solver accuracy` : name, model, x, r.y, extra);
+  t.meta = { zero: r.zero, floor: r.floor, offset: r.offset };
+  return t;
+}
+
+export function showResults(result) {
+  const runs = result.runs, names = MODELS.filter((m) => runs[m]);
+  const ref = result.reference;
+  const tr = {};
+  const disp = {}, still = {};
+  for (const m of names) {
+    const s = runs[m].series;
+    disp[m] = maxAbs(displacement(s));
+    still[m] = disp[m] <= noiseFloor(runs[m], disp[m]);
+  }
+  // a centre of mass that stays put (Figure 7) is a point, not a femtometre line
+  const pinned = (m, v) => ({ y: still[m] ? v.map(() => v[0]) : v, zero: still[m], floor: noiseFloor(runs[m], disp[m]), offset: v[0] });
+  tr.path = names.map((m) => {
+    const s = runs[m].series, px = pinned(m, s.x), py = pinned(m, s.y);
+    const t = line(still[m] ? `${LABEL[m]} (stays put to solver accuracy)` : LABEL[m], m, px.y, py.y,
+      still[m] ? { mode: 'lines+markers', marker: { size: 9 } } : {});
+    t.meta = py;
+    return t;
+  });
+  tr.path.push(...commandedPathTrace(runs)); // command mode (drive.js)
+  tr.xy = names.flatMap((m) => [
+    lineResolved(`${LABEL[m]} x`, m, runs[m].series.t, pinned(m, runs[m].series.x)),
+    lineResolved(`${LABEL[m]} y`, m, runs[m].series.t, pinned(m, runs[m].series.y), { line: { color: COLOR[m], dash: 'dot', width: 2 } })]);
+  tr.psi = names.map((m) => {
+    const psi = runs[m].series.psi;
+    const r = resolved(psi, noiseFloor(runs[m], maxAbs(psi)), psi[0]);
+    r.offset = psi[0];
+    return lineResolved(LABEL[m], m, runs[m].series.t, r);
+  });
+  tr.wheels = names.flatMap((m) => [1, 2, 3, 4].map((i) => line(`${LABEL[m]} w${i}`, m, runs[m].series.t,
+    runs[m].series[`w${i}`], { line: { color: COLOR[m], dash: WHEEL_DASH[i - 1], width: 1.6 } })));
+  const gap = {};
+  tr.divergence = Object.entries(result.divergence).flatMap(([m, d]) => {
+    const scale = Math.max(disp[ref], disp[m]);
+    const psiScale = Math.max(maxAbs(runs[ref].series.psi), maxAbs(runs[m].series.psi));
+    gap[m] = { position: resolved(d.position, noiseFloor(runs[ref], scale)), heading: resolved(d.heading, noiseFloor(runs[ref], psiScale)) };
+    return [
+      lineResolved(`${LABEL[m]} |Δr|`, m, runs[m].series.t, gap[m].position),
+      lineResolved(`${LABEL[m]} Δψ`, m, runs[m].series.t, gap[m].heading, { yaxis: 'y2', line: { color: COLOR[m], dash: 'dot', width: 2 } })];
+  });
+  tr.energy = names.flatMap((m) => [
+    line(`${LABEL[m]} T − T(0)`, m, runs[m].series.t, runs[m].series.kinetic_energy.map((v) => v - runs[m].series.kinetic_energy[0])),
+    line(`${LABEL[m]} work`, m, runs[m].series.t, runs[m].series.work, { line: { color: COLOR[m], dash: 'dot', width: 3 } })]);
+  tr.residual = names.map((m) => {
+    const s = runs[m].series;
+    const wScale = Math.max(...[1, 2, 3, 4].map((i) => maxAbs(s[`w${i}`])));
+    return lineResolved(LABEL[m], m, s.t, resolved(s.constraint_residual, noiseFloor(runs[m], wScale)));
+  });
+  tr.forces = runs.exact ? [1, 2, 3, 4].map((i) => line(`F${i}`, 'exact', runs.exact.series.t, runs.exact.series[`F${i}`],
+    { line: { color: ['#0072b2', '#e69f00', '#cc79a7', '#56b4e9'][i - 1], dash: WHEEL_DASH[i - 1], width: 1.6 } })) : [];
+
+  const pathLayout = baseLayout('Trajectory y(x)', 'x (m)', 'y (m)');
+  pathLayout.yaxis.scaleanchor = 'x'; pathLayout.yaxis.scaleratio = 1;
+  if (names.every((m) => still[m])) {
+    // every centre of mass stays put: show it at the robot's own size
+    const p = runs[names[0]].robot, s = runs[names[0]].series, reach = p.rho + p.l;
+    pathLayout.xaxis.range = [s.x[0] - reach, s.x[0] + reach];
+    pathLayout.yaxis.range = [s.y[0] - reach, s.y[0] + reach];
+    pathLayout.title.text += ': stays put (to solver accuracy)';
+  }
+  const div = baseLayout(`Divergence from ${LABEL[ref]}`, 't (s)', '|Δr| (m)');
+  div.yaxis2 = { title: { text: 'Δψ (rad)' }, overlaying: 'y', side: 'right', automargin: true };
+  markUnresolved(div, tr.divergence);
+  if (!tr.divergence.length) div.annotations = [{ text: 'Choose two or more models to compare', showarrow: false, xref: 'paper', yref: 'paper', x: 0.5, y: 0.5 }];
+  const forces = baseLayout('Roller-axis forces (exact)', 't (s)', 'F (N)');
+  if (!tr.forces.length) forces.annotations = [{ text: 'Only the exact model has them', showarrow: false, xref: 'paper', yref: 'paper', x: 0.5, y: 0.5 }];
+  const xyLayout = baseLayout('x(t) solid, y(t) dotted', 't (s)', 'm');
+  markUnresolved(xyLayout, tr.xy);
+  const psiLayout = baseLayout('Heading ψ(t)', 't (s)', 'rad');
+  markUnresolved(psiLayout, tr.psi);
+  const resLayout = baseLayout('Residual w1+w2−w3−w4', 't (s)', 'rad/s');
+  markUnresolved(resLayout, tr.residual);
+
+  const cfg = (id) => Object.assign({}, plotConfig, { toImageButtonOptions: Object.assign({}, plotConfig.toImageButtonOptions,
+    { filename: `${exportName('png').replace(/\.png$/, '')}-${id.replace('plot-', '')}` }) });
+  Plotly.react('plot-path', tr.path, pathLayout, cfg('plot-path'));
+  Plotly.react('plot-xy', tr.xy, xyLayout, cfg('plot-xy'));
+  Plotly.react('plot-psi', tr.psi, psiLayout, cfg('plot-psi'));
+  Plotly.react('plot-wheels', tr.wheels, baseLayout('Wheel speeds w1…w4', 't (s)', 'rad/s'), cfg('plot-wheels'));
+  Plotly.react('plot-divergence', tr.divergence, div, cfg('plot-divergence'));
+  Plotly.react('plot-energy', tr.energy, baseLayout('T − T(0) solid, work dotted', 't (s)', 'J'), cfg('plot-energy'));
+  Plotly.react('plot-residual', tr.residual, resLayout, cfg('plot-residual'));
+  Plotly.react('plot-forces', tr.forces, forces, cfg('plot-forces'));
+  showDrivePlots(result, cfg); // voltages, currents, energy terms, tracking, grip (drive.js)
+  app.markers = slipMarkers(result); // kept on every time plot by moveCursors
+  showSlipNote(result, app.shownRequest);
+  showDriveNotes(result); // the paper's facts for given torques do not carry over to motors
+  // one tab stop per plot (its PNG export), not every toolbar button
+  document.querySelectorAll('#results .modebar-btn').forEach((b) => {
+    b.tabIndex = b.dataset.title === 'Download plot as a PNG' ? 0 : -1;
+    if (b.tabIndex === 0) b.setAttribute('role', 'button');
+  });
+
+  const say = (r, v, unit) => (Math.abs(v) <= r.floor ? `zero to solver accuracy (below ${r.floor.toPrecision(2)} ${unit})` : `${v.toPrecision(3)} ${unit}`);
+  // built as nodes with textContent: the numbers come from the server
+  const list = document.createElement('ul');
+  for (const [m, d] of Object.entries(result.divergence)) {
+    const li = document.createElement('li'), name = document.createElement('span');
+    name.className = `m-${m}`; name.textContent = LABEL[m] || m;
+    li.append(name, `: ends ${say(gap[m].position, d.final_position, 'm')} from ${LABEL[ref] || ref}` +
+      ` (largest ${say(gap[m].position, d.max_position, 'm')}); largest heading difference ${say(gap[m].heading, d.max_heading, 'rad')}`);
+    list.appendChild(li);
+  }
+  $('summary').replaceChildren(...(list.children.length ? [list] : []));
+
+  const n = runs[names[0]].series.t.length;
+  $('scrubber').max = String(n - 1);
+  setFrame(Math.min(app.index, n - 1), true);
+}
