@@ -1,5 +1,5 @@
 // mecanum-sim explorer: what the solver resolves, one rule for the time
-// plots (app.js) and the divergence map (map.js).
+// plots (results.js) and the divergence map (map.js).
 //
 // CVODE/ARKODE keep each step's local error under rtol * |y| + atol; over a
 // run's thousands of steps the global error of these smooth solutions stays

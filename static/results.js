@@ -30,10 +30,10 @@ function lineResolved(name, model, x, r, extra) {
   return t;
 }
 
-export function showResults(result) {
-  const runs = result.runs, names = MODELS.filter((m) => runs[m]);
-  const ref = result.reference;
-  const tr = {};
+// How far each model's centre of mass moves (disp) and whether that is
+// below what the solver resolves (still); pinned(m, v): a coordinate of it,
+// flat at its start when it stays put.
+function motionOf(runs, names) {
   const disp = {}, still = {};
   for (const m of names) {
     const s = runs[m].series;
@@ -42,6 +42,12 @@ export function showResults(result) {
   }
   // a centre of mass that stays put (Figure 7) is a point, not a femtometre line
   const pinned = (m, v) => ({ y: still[m] ? v.map(() => v[0]) : v, zero: still[m], floor: noiseFloor(runs[m], disp[m]), offset: v[0] });
+  return { disp, still, pinned };
+}
+
+// The trajectory, x(t) and y(t), and the heading.
+function bodyTraces(runs, names, { still, pinned }) {
+  const tr = {};
   tr.path = names.map((m) => {
     const s = runs[m].series, px = pinned(m, s.x), py = pinned(m, s.y);
     const t = line(still[m] ? `${LABEL[m]} (stays put to solver accuracy)` : LABEL[m], m, px.y, py.y,
@@ -59,17 +65,15 @@ export function showResults(result) {
     r.offset = psi[0];
     return lineResolved(LABEL[m], m, runs[m].series.t, r);
   });
+  return tr;
+}
+
+// The wheel speeds, the energy balance, the constraint residual and the
+// exact model's roller forces.
+function wheelTraces(runs, names) {
+  const tr = {};
   tr.wheels = names.flatMap((m) => [1, 2, 3, 4].map((i) => line(`${LABEL[m]} w${i}`, m, runs[m].series.t,
     runs[m].series[`w${i}`], { line: { color: COLOR[m], dash: WHEEL_DASH[i - 1], width: 1.6 } })));
-  const gap = {};
-  tr.divergence = Object.entries(result.divergence).flatMap(([m, d]) => {
-    const scale = Math.max(disp[ref], disp[m]);
-    const psiScale = Math.max(maxAbs(runs[ref].series.psi), maxAbs(runs[m].series.psi));
-    gap[m] = { position: resolved(d.position, noiseFloor(runs[ref], scale)), heading: resolved(d.heading, noiseFloor(runs[ref], psiScale)) };
-    return [
-      lineResolved(`${LABEL[m]} |Δr|`, m, runs[m].series.t, gap[m].position),
-      lineResolved(`${LABEL[m]} Δψ`, m, runs[m].series.t, gap[m].heading, { yaxis: 'y2', line: { color: COLOR[m], dash: 'dot', width: 2 } })];
-  });
   tr.energy = names.flatMap((m) => [
     line(`${LABEL[m]} T − T(0)`, m, runs[m].series.t, runs[m].series.kinetic_energy.map((v) => v - runs[m].series.kinetic_energy[0])),
     line(`${LABEL[m]} work`, m, runs[m].series.t, runs[m].series.work, { line: { color: COLOR[m], dash: 'dot', width: 3 } })]);
@@ -80,7 +84,29 @@ export function showResults(result) {
   });
   tr.forces = runs.exact ? [1, 2, 3, 4].map((i) => line(`F${i}`, 'exact', runs.exact.series.t, runs.exact.series[`F${i}`],
     { line: { color: ['#0072b2', '#e69f00', '#cc79a7', '#56b4e9'][i - 1], dash: WHEEL_DASH[i - 1], width: 1.6 } })) : [];
+  return tr;
+}
 
+// Each model's gap to the reference, in position and heading, and what the
+// solver resolves of it (gap: the summary's "zero to solver accuracy").
+function divergenceTraces(result, { disp }) {
+  const runs = result.runs, ref = result.reference;
+  const gap = {};
+  const traces = Object.entries(result.divergence).flatMap(([m, d]) => {
+    const scale = Math.max(disp[ref], disp[m]);
+    const psiScale = Math.max(maxAbs(runs[ref].series.psi), maxAbs(runs[m].series.psi));
+    gap[m] = { position: resolved(d.position, noiseFloor(runs[ref], scale)), heading: resolved(d.heading, noiseFloor(runs[ref], psiScale)) };
+    return [
+      lineResolved(`${LABEL[m]} |Δr|`, m, runs[m].series.t, gap[m].position),
+      lineResolved(`${LABEL[m]} Δψ`, m, runs[m].series.t, gap[m].heading, { yaxis: 'y2', line: { color: COLOR[m], dash: 'dot', width: 2 } })];
+  });
+  return { traces, gap };
+}
+
+// Every plot's layout: titles, axes fixed where a quantity is zero to solver
+// accuracy, the robot's own size for a path that stays put.
+function resultLayouts(result, names, { still }, tr) {
+  const runs = result.runs, ref = result.reference;
   const pathLayout = baseLayout('Trajectory y(x)', 'x (m)', 'y (m)');
   pathLayout.yaxis.scaleanchor = 'x'; pathLayout.yaxis.scaleratio = 1;
   if (names.every((m) => still[m])) {
@@ -102,27 +128,27 @@ export function showResults(result) {
   markUnresolved(psiLayout, tr.psi);
   const resLayout = baseLayout('Residual w1+w2−w3−w4', 't (s)', 'rad/s');
   markUnresolved(resLayout, tr.residual);
+  return { path: pathLayout, xy: xyLayout, psi: psiLayout, wheels: baseLayout('Wheel speeds w1…w4', 't (s)', 'rad/s'), divergence: div,
+    energy: baseLayout('T − T(0) solid, work dotted', 't (s)', 'J'), residual: resLayout, forces };
+}
 
-  const cfg = (id) => Object.assign({}, plotConfig, { toImageButtonOptions: Object.assign({}, plotConfig.toImageButtonOptions,
-    { filename: `${exportName('png').replace(/\.png$/, '')}-${id.replace('plot-', '')}` }) });
-  Plotly.react('plot-path', tr.path, pathLayout, cfg('plot-path'));
-  Plotly.react('plot-xy', tr.xy, xyLayout, cfg('plot-xy'));
-  Plotly.react('plot-psi', tr.psi, psiLayout, cfg('plot-psi'));
-  Plotly.react('plot-wheels', tr.wheels, baseLayout('Wheel speeds w1…w4', 't (s)', 'rad/s'), cfg('plot-wheels'));
-  Plotly.react('plot-divergence', tr.divergence, div, cfg('plot-divergence'));
-  Plotly.react('plot-energy', tr.energy, baseLayout('T − T(0) solid, work dotted', 't (s)', 'J'), cfg('plot-energy'));
-  Plotly.react('plot-residual', tr.residual, resLayout, cfg('plot-residual'));
-  Plotly.react('plot-forces', tr.forces, forces, cfg('plot-forces'));
-  showDrivePlots(result, cfg); // voltages, currents, energy terms, tracking, grip (drive.js)
-  app.markers = slipMarkers(result); // kept on every time plot by moveCursors
-  showSlipNote(result, app.shownRequest);
-  showDriveNotes(result); // the paper's facts for given torques do not carry over to motors
-  // one tab stop per plot (its PNG export), not every toolbar button
+// A plot's Plotly config: its PNG named after the run and the plot.
+const plotConfigFor = (id) => Object.assign({}, plotConfig, { toImageButtonOptions: Object.assign({}, plotConfig.toImageButtonOptions,
+  { filename: `${exportName('png').replace(/\.png$/, '')}-${id.replace('plot-', '')}` }) });
+
+const RESULT_PLOTS = ['path', 'xy', 'psi', 'wheels', 'divergence', 'energy', 'residual', 'forces'];
+
+// one tab stop per plot (its PNG export), not every toolbar button
+function oneTabStopPerPlot() {
   document.querySelectorAll('#results .modebar-btn').forEach((b) => {
     b.tabIndex = b.dataset.title === 'Download plot as a PNG' ? 0 : -1;
     if (b.tabIndex === 0) b.setAttribute('role', 'button');
   });
+}
 
+// The divergence in words under the plots.
+function showDivergenceSummary(result, gap) {
+  const ref = result.reference;
   const say = (r, v, unit) => (Math.abs(v) <= r.floor ? `zero to solver accuracy (below ${r.floor.toPrecision(2)} ${unit})` : `${v.toPrecision(3)} ${unit}`);
   // built as nodes with textContent: the numbers come from the server
   const list = document.createElement('ul');
@@ -134,7 +160,21 @@ export function showResults(result) {
     list.appendChild(li);
   }
   $('summary').replaceChildren(...(list.children.length ? [list] : []));
+}
 
+export function showResults(result) {
+  const runs = result.runs, names = MODELS.filter((m) => runs[m]);
+  const motion = motionOf(runs, names);
+  const { traces: divergence, gap } = divergenceTraces(result, motion);
+  const tr = { ...bodyTraces(runs, names, motion), ...wheelTraces(runs, names), divergence };
+  const layouts = resultLayouts(result, names, motion, tr);
+  for (const p of RESULT_PLOTS) Plotly.react(`plot-${p}`, tr[p], layouts[p], plotConfigFor(`plot-${p}`));
+  showDrivePlots(result, plotConfigFor); // voltages, currents, energy terms, tracking, grip (drive.js)
+  app.markers = slipMarkers(result); // kept on every time plot by moveCursors
+  showSlipNote(result, app.shownRequest);
+  showDriveNotes(result); // the paper's facts for given torques do not carry over to motors
+  oneTabStopPerPlot();
+  showDivergenceSummary(result, gap);
   const n = runs[names[0]].series.t.length;
   $('scrubber').max = String(n - 1);
   setFrame(Math.min(app.index, n - 1), true);
