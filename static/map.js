@@ -183,7 +183,9 @@ async function mapFloor(base, form, signal) {
   return known.length ? Math.max(...known) : null;
 }
 
-async function runMap() {
+// The map form, with its fields' old marks cleared; null (and the problem
+// marked) when a range is not one or both axes sweep the same number.
+function readCheckedMapForm() {
   clearFieldErrors();
   $('map-param-0').removeAttribute('aria-invalid');
   $('map-param-1').removeAttribute('aria-invalid');
@@ -192,103 +194,145 @@ async function runMap() {
     if (!Number.isFinite(p.from) || !Number.isFinite(p.to) || !Number.isInteger(p.steps) || p.steps < 2 || p.steps > 1000) {
       showFieldError(`parameters[${a}]`, 'from and to must be numbers and steps a whole number from 2 to 1000.');
       mapStatus('Check the parameter ranges.', 'error');
-      return;
+      return null;
     }
   }
   if (form.params.length === 2 && form.params[0].path === form.params[1].path) {
     showFieldError('parameters[1]', 'Choose two different parameters.');
     mapStatus('Choose two different parameters.', 'error');
-    return;
+    return null;
   }
-  const limits = await fetchLimits();
-  const n0 = form.params[0].steps, n1 = form.params.length > 1 ? form.params[1].steps : 1;
-  const sync = limits.sweep_sync_points || MAP_DEFAULT_SYNC;
+  return form;
+}
+
+// Whether the page sends an n0 x n1 map: one synchronous sweep per group of
+// rows, so a row (n1) must fit in one.
+function mapSizeFits(n0, n1, sync, limits) {
   if (n1 > sync) {
     showFieldError('parameters[1]', `At most ${sync} steps on the second axis (one synchronous request per row).`);
     mapStatus('The second axis is too fine.', 'error');
-    return;
+    return false;
   }
   if (n0 * n1 > (limits.max_sweep_points || 10000) * 4) {
     mapStatus(`${n0 * n1} points is more than this page sends (${4 * limits.max_sweep_points}).`, 'error');
-    return;
+    return false;
   }
+  return true;
+}
+
+// The sweep's base: the form's scenario, its model against exact, at few samples.
+function mapBase(form) {
   const full = readRequest();
   const base = compactRequest(full);
   base.models = ['exact', form.model];
   base.samples = Math.min(MAP_SAMPLES, Number(base.samples) || MAP_SAMPLES);
+  return base;
+}
+
+// The first axis's values, cut into the sub-sweeps' rows.
+function planChunks(form, n0, n1, sync) {
   const xs = axisValues(form.params[0]);
   // rows per request: what a synchronous sweep allows, and small enough that
   // every parallel slot gets a few requests (progress, and spread over replicas)
   const rows = Math.max(1, Math.min(Math.floor(sync / n1), Math.ceil(n0 / (3 * form.parallel))));
   const chunks = [];
   for (let r = 0; r < n0; r += rows) chunks.push(xs.slice(r, r + rows));
+  return { n0, n1, xs, rows, chunks };
+}
 
-  if (mapState.running) mapState.running.abort();
-  const ctl = new AbortController();
-  mapState.running = ctl;
-  mapState.requests = 0;
-  const grid = new Array(n0);
-  let axis1 = null, done = 0, next = 0, failure = null;
-  const t0 = performance.now();
-  $('map-run').disabled = true;
-  $('map-cancel').disabled = false;
-  // the old map's file and link would not match what is being computed
-  $('map-csv').disabled = true;
-  $('map-link').disabled = true;
-  setProgress(0, chunks.length);
-  mapStatus(`Running ${n0 * n1} points in ${chunks.length} requests, ${Math.min(form.parallel, chunks.length)} at a time…`);
-
-  const floorP = mapFloor(base, form, ctl.signal);
-
+// Sends the sub-sweeps, form.parallel at a time, until all are answered, one
+// fails (failure: the API's error) or ctl aborts; grid: the rows answered.
+async function sweepChunks(plan, base, form, ctl) {
+  const { chunks, rows } = plan;
+  const out = { grid: new Array(plan.n0), axis1: null, done: 0, failure: null };
+  let next = 0;
   async function lane() {
-    while (!failure && !ctl.signal.aborted && next < chunks.length) {
+    while (!out.failure && !ctl.signal.aborted && next < chunks.length) {
       const c = next++;
       const params = [{ path: form.params[0].path, values: chunks[c] }];
       if (form.params.length > 1) params.push(form.params[1]);
       const resp = await postSweep(toJSON({ base, parameters: params, metric: form.metric }), ctl.signal);
       const data = await resp.json();
       if (!resp.ok) {
-        failure = data.error || { message: `HTTP ${resp.status}` };
+        out.failure = data.error || { message: `HTTP ${resp.status}` };
         ctl.abort();
         return;
       }
       const g = data.grid[form.model];
-      for (let i = 0; i < chunks[c].length; i++) grid[c * rows + i] = g[i].map((v) => v);
-      if (data.axes.length > 1) axis1 = data.axes[1];
-      done++;
-      setProgress(done, chunks.length);
+      for (let i = 0; i < chunks[c].length; i++) out.grid[c * rows + i] = g[i].map((v) => v);
+      if (data.axes.length > 1) out.axis1 = data.axes[1];
+      out.done++;
+      setProgress(out.done, chunks.length);
     }
   }
   try {
     await Promise.all(Array.from({ length: Math.min(form.parallel, chunks.length) }, lane));
   } catch (e) {
-    if (e.name !== 'AbortError') failure = { message: `Could not reach the server: ${e.message}` };
+    if (e.name !== 'AbortError') out.failure = { message: `Could not reach the server: ${e.message}` };
+  }
+  return out;
+}
+
+function showMapRunning(plan, form) {
+  $('map-run').disabled = true;
+  $('map-cancel').disabled = false;
+  // the old map's file and link would not match what is being computed
+  $('map-csv').disabled = true;
+  $('map-link').disabled = true;
+  setProgress(0, plan.chunks.length);
+  mapStatus(`Running ${plan.n0 * plan.n1} points in ${plan.chunks.length} requests, ${Math.min(form.parallel, plan.chunks.length)} at a time…`);
+}
+
+function showMapFailure(failure) {
+  $('map-csv').disabled = $('map-link').disabled = !mapState.result;
+  const field = failure.field || '';
+  if (field && !field.startsWith('parameters')) showFieldError(field, failure.message);
+  else if (field) showFieldError(field, failure.message);
+  mapStatus(`The server refused the map: ${failure.message}`, 'error');
+}
+
+async function runMap() {
+  const form = readCheckedMapForm();
+  if (!form) return;
+  const limits = await fetchLimits();
+  const n0 = form.params[0].steps, n1 = form.params.length > 1 ? form.params[1].steps : 1;
+  const sync = limits.sweep_sync_points || MAP_DEFAULT_SYNC;
+  if (!mapSizeFits(n0, n1, sync, limits)) return;
+  const base = mapBase(form);
+  const plan = planChunks(form, n0, n1, sync);
+
+  if (mapState.running) mapState.running.abort();
+  const ctl = new AbortController();
+  mapState.running = ctl;
+  mapState.requests = 0;
+  const t0 = performance.now();
+  showMapRunning(plan, form);
+  const floorP = mapFloor(base, form, ctl.signal);
+  let swept;
+  try {
+    swept = await sweepChunks(plan, base, form, ctl);
   } finally {
     $('map-run').disabled = false;
     $('map-cancel').disabled = true;
     if (mapState.running === ctl) mapState.running = null;
   }
-  if (failure) {
-    $('map-csv').disabled = $('map-link').disabled = !mapState.result;
-    const field = failure.field || '';
-    if (field && !field.startsWith('parameters')) showFieldError(field, failure.message);
-    else if (field) showFieldError(field, failure.message);
-    mapStatus(`The server refused the map: ${failure.message}`, 'error');
+  if (swept.failure) {
+    showMapFailure(swept.failure);
     return;
   }
   if (ctl.signal.aborted) {
-    mapStatus(`Cancelled after ${done} of ${chunks.length} requests.` + (mapState.result ? ' The map shown is the previous one.' : ''));
+    mapStatus(`Cancelled after ${swept.done} of ${plan.chunks.length} requests.` + (mapState.result ? ' The map shown is the previous one.' : ''));
     $('map-csv').disabled = $('map-link').disabled = !mapState.result;
     return;
   }
   history.replaceState(null, '', `#map=${encodeScenario({ base, parameters: form.params, metric: form.metric, model: form.model })}`);
   const seconds = (performance.now() - t0) / 1000;
   const floor = await floorP;
-  mapState.result = { base, form, axes: form.params.length > 1 ? [xs, axis1] : [xs], grid, seconds, floor };
+  mapState.result = { base, form, axes: form.params.length > 1 ? [plan.xs, swept.axis1] : [plan.xs], grid: swept.grid, seconds, floor };
   drawMap(mapState.result);
   $('map-csv').disabled = false;
   $('map-link').disabled = false;
-  mapStatus(`Done: ${n0 * n1} points in ${seconds.toFixed(1)} s (${chunks.length} requests).`);
+  mapStatus(`Done: ${n0 * n1} points in ${seconds.toFixed(1)} s (${plan.chunks.length} requests).`);
 }
 
 // ---- the paper's coincidence conditions, as lines in the swept plane ----
