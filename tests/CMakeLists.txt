@@ -196,3 +196,6 @@ add_test(NAME test_layers COMMAND ${CMAKE_COMMAND} -DROOT=${CMAKE_SOURCE_DIR}
          -DWORK=${CMAKE_CURRENT_BINARY_DIR}/test_layers -P ${CMAKE_CURRENT_SOURCE_DIR}/test_layers.cmake)
 add_test(NAME test_function_length COMMAND bash -c
          "'${CMAKE_CURRENT_SOURCE_DIR}/check_function_length.sh' --self-test && '${CMAKE_CURRENT_SOURCE_DIR}/check_function_length.sh' '${CMAKE_SOURCE_DIR}'")
+
+# The page's ES modules: no import cycle, no function over 80 lines.
+add_test(NAME test_js_modules COMMAND node ${CMAKE_CURRENT_SOURCE_DIR}/check_js_cycles.mjs --self-test ${CMAKE_SOURCE_DIR}/static)
