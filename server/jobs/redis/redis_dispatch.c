@@ -21,63 +21,6 @@
 #define WRITE_WAIT_S 0.02 /* a computed point waits this long at most for others to be written with */
 #define RETRY_S 0.2       /* after Redis refused a write-back (or went away) */
 
-/* The cells of n points (as many as write_cells sends), each acknowledged
- * in the same step, after its writes (Redis does not undo a script that
- * fails midway: a point whose write failed stays pending, so it is
- * written again, never lost); a job's last point also drops its stream.
- * Then, in the same round trip, up to ARGV[1] new entries of the stream
- * KEYS[1] for consumer ARGV[2], as XREADGROUP gives them (pcall: a missing
- * group comes back as an error, not thrown).  KEYS: the stream to read,
- * then per point its hash, cells, seen, stream.  ARGV: count, consumer,
- * ttl_s, now, then per point offset, bytes, k, id, entry.  Returns one code
- * per point, -1 (job not queued: nothing written), 0 (written before), 1
- * (counted), 2 (the job's last point: it is done), and the entries read,
- * if any. */
-static const char CELLS_LUA[] =
-    "local function ack(st,entry)\n"
-    "  redis.call('XACK',st,'" RK_GROUP "',entry)\n"
-    "  redis.call('XDEL',st,entry)\n"
-    "end\n"
-    "local function cell(h,cs,sn,st,off,bytes,k,id,entry)\n"
-    "  if redis.call('HGET',h,'status')~='queued' then ack(st,entry) return -1 end\n"
-    "  redis.call('SETRANGE',cs,off,bytes)\n"
-    "  if redis.call('SETBIT',sn,k,1)==1 then ack(st,entry) return 0 end\n"
-    "  local more=redis.call('HINCRBY',h,'done',1)<tonumber(redis.call('HGET',h,'points'))\n"
-    "  ack(st,entry)\n"
-    "  if more then return 1 end\n"
-    "  local c=redis.call('HGET',h,'client')\n"
-    "  redis.call('HSET',h,'status','done','finished',ARGV[4])\n"
-    "  for _,key in ipairs({h,cs,sn}) do redis.call('EXPIRE',key,ARGV[3]) end\n"
-    "  redis.call('DEL',st)\n"
-    "  redis.call('SREM','" RK_ACTIVE "',id)\n"
-    "  redis.call('SREM','" RK_PREFIX "client:'..c,id)\n"
-    "  return 2\n"
-    "end\n"
-    "local out={}\n"
-    "for i=1,(#KEYS-1)/4 do\n"
-    "  local K,A=1+4*(i-1),4+5*(i-1)\n"
-    "  out[i]=cell(KEYS[K+1],KEYS[K+2],KEYS[K+3],KEYS[K+4],ARGV[A+1],ARGV[A+2],ARGV[A+3],ARGV[A+4],ARGV[A+5])\n"
-    "end\n"
-    "if tonumber(ARGV[1])>0 then\n"
-    "  out[#out+1]=redis.pcall('XREADGROUP','GROUP','" RK_GROUP "',ARGV[2],'COUNT',ARGV[1],'STREAMS',KEYS[1],'>')\n"
-    "end\n"
-    "return out\n";
-
-static const char ACK_LUA[] = "redis.call('XACK',KEYS[1],'" RK_GROUP "',ARGV[1])\n"
-                              "return redis.call('XDEL',KEYS[1],ARGV[1])\n";
-
-/* The queued jobs: { ids whose stream is there, sorted; ids whose stream is
- * gone (Redis lost it) }.  Drops ended and unknown jobs from the set.
- * KEYS: the active set. */
-static const char ACTIVE_LUA[] =
-    "local ok,lost={},{}\n"
-    "for _,id in ipairs(redis.call('SMEMBERS',KEYS[1])) do\n"
-    "  if redis.call('HGET','" RK_PREFIX "job:'..id,'status')~='queued' then redis.call('SREM',KEYS[1],id)\n"
-    "  elseif redis.call('EXISTS','" RK_PREFIX "points:'..id)==1 then ok[#ok+1]=id\n"
-    "  else lost[#lost+1]=id end end\n"
-    "table.sort(ok)\n"
-    "return {ok,lost}\n";
-
 /* ---- the job cache ---- */
 
 static void rjob_free(rjob *j)

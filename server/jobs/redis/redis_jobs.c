@@ -14,66 +14,6 @@
 #include "base/clock.h"
 #include "jobs/job_id.h"
 
-/* Admission, atomic: the client's unfinished jobs (forgetting ended ones)
- * against its cap, then the kept jobs (forgetting expired ones, then the
- * finished one that ended first) against max_kept; then the record, the
- * job's points stream with its consumer group, and its place in the active
- * set.  KEYS: jobs zset, client set, job hash, points stream.  ARGV: id,
- * max_kept, max_per_client, created, expire_s, field/value pairs...
- * Returns 0, -1 (client cap) or -2 (kept jobs all unfinished). */
-static const char ADMIT_LUA[] =
-    "local P='" RK_PREFIX "'\n"
-    "local function st(id) return redis.call('HGET',P..'job:'..id,'status') end\n"
-    "local n=0\n"
-    "for _,id in ipairs(redis.call('SMEMBERS',KEYS[2])) do\n"
-    "  if st(id)=='queued' then n=n+1 else redis.call('SREM',KEYS[2],id) end end\n"
-    "if tonumber(ARGV[3])>0 and n>=tonumber(ARGV[3]) then return -1 end\n"
-    "local max=tonumber(ARGV[2])\n"
-    "if redis.call('ZCARD',KEYS[1])>=max then\n"
-    "  local victim,vt=nil,nil\n"
-    "  for _,id in ipairs(redis.call('ZRANGE',KEYS[1],0,-1)) do\n"
-    "    local h=redis.call('HMGET',P..'job:'..id,'status','finished')\n"
-    "    if not h[1] then redis.call('ZREM',KEYS[1],id)\n"
-    "    elseif h[1]~='queued' then local f=tonumber(h[2]) or 0\n"
-    "      if not vt or f<vt then victim,vt=id,f end end end\n"
-    "  if redis.call('ZCARD',KEYS[1])>=max then\n"
-    "    if not victim then return -2 end\n"
-    "    redis.call('DEL',P..'job:'..victim,P..'cells:'..victim,P..'seen:'..victim,P..'points:'..victim)\n"
-    "    redis.call('ZREM',KEYS[1],victim) end end\n"
-    "redis.call('XGROUP','CREATE',KEYS[4],'" RK_GROUP "','0','MKSTREAM')\n" /* the first of the record's writes */
-    "redis.call('HSET',KEYS[3],unpack(ARGV,6))\n"
-    "redis.call('ZADD',KEYS[1],ARGV[4],ARGV[1])\n"
-    "redis.call('SADD',KEYS[2],ARGV[1])\n"
-    "redis.call('SADD','" RK_ACTIVE "',ARGV[1])\n"
-    "for i=2,4 do redis.call('EXPIRE',KEYS[i],ARGV[5]) end\n"
-    "return 0\n";
-
-/* Ends a queued job; its points not yet computed go with its stream.
- * KEYS: hash, cells, seen, points stream.  ARGV: id, status, ttl_s,
- * finished, field/value pairs...  Returns 1 if ended now, else 0. */
-static const char END_LUA[] =
-    "if redis.call('HGET',KEYS[1],'status')~='queued' then return 0 end\n"
-    "local c=redis.call('HGET',KEYS[1],'client')\n"
-    "redis.call('HSET',KEYS[1],'status',ARGV[2],'finished',ARGV[4])\n"
-    "if #ARGV>4 then redis.call('HSET',KEYS[1],unpack(ARGV,5)) end\n"
-    "for i=1,3 do redis.call('EXPIRE',KEYS[i],ARGV[3]) end\n"
-    "redis.call('DEL',KEYS[4])\n"
-    "redis.call('SREM','" RK_ACTIVE "',ARGV[1])\n"
-    "redis.call('SREM','" RK_PREFIX "client:'..c,ARGV[1])\n"
-    "return 1\n";
-
-/* DELETE of a job that has ended: forget it.  KEYS: hash, cells, seen,
- * points stream (gone already, unless the record was odd), jobs zset.
- * ARGV: id.  Returns 1 if it existed and had ended, 0 if it is
- * queued (the caller ends it with END_LUA), -1 if unknown. */
-static const char FORGET_LUA[] =
-    "local s=redis.call('HGET',KEYS[1],'status')\n"
-    "if not s then return -1 end\n"
-    "if s=='queued' then return 0 end\n"
-    "redis.call('DEL',KEYS[1],KEYS[2],KEYS[3],KEYS[4])\n"
-    "redis.call('ZREM',KEYS[5],ARGV[1])\n"
-    "return 1\n";
-
 static void job_key(char *out, size_t n, const char *what, const char *id)
 {
     snprintf(out, n, RK_PREFIX "%s:%s", what, id);

@@ -15,13 +15,8 @@
 #include "sched/fair_queue.h"
 #include "redis_conn.h"
 #include "redis_jobs.h"
+#include "redis_scripts.h"
 
-#define RK_PREFIX "mecanum:"
-#define RK_JOBS RK_PREFIX "jobs"
-#define RK_ACTIVE RK_PREFIX "active"
-#define RK_SUBMITTED RK_PREFIX "submitted" /* stream: one entry per job whose points are all in */
-#define RK_GROUP "workers"
-#define RK_KEY_MAX 96 /* "mecanum:<what>:<id>" */
 #define REDIS_WRITE_MAX 16 /* computed points written in one call at most (and the largest batch) */
 
 /* A job this replica knows of (every queued one, and those it still has
