@@ -54,8 +54,8 @@ mecanum_layer(mecanum_jobs SOURCES jobs/sweep_jobs.c jobs/job_id.c
               DEPS mecanum_pool)
 mecanum_layer(mecanum_redis_jobs SOURCES jobs/redis/redis_url.c jobs/redis/redis_resolve.c
               jobs/redis/redis_conn.c jobs/redis/redis_scripts.c jobs/redis/redis_jobs.c
-              jobs/redis/redis_dispatch.c jobs/redis/redis_reader.c jobs/redis/redis_writer.c
-              jobs/redis/redis_watcher.c
+              jobs/redis/redis_requests.c jobs/redis/redis_dispatch.c jobs/redis/redis_reader.c
+              jobs/redis/redis_writer.c jobs/redis/redis_watcher.c
               DEPS mecanum_jobs PkgConfig::HIREDIS)
 mecanum_layer(mecanum_http SOURCES http/client_addr.c http/conn_guard.c http/replies.c http/request_body.c
               http/response_gzip.c http/static_files.c http/metrics.c http/config.c
