@@ -10,7 +10,7 @@
 /* Sleeps `s`, waking early only to stop: not on points coming back (they
  * wait in `done` while Redis cannot take them, and waking on them would
  * spin). */
-void pause_s(redis_jobs *r, double s)
+void redis_dispatch_pause(redis_jobs *r, double s)
 {
     struct timespec until;
     clock_deadline_after_ms(&until, (long)(s * 1000));
@@ -43,7 +43,7 @@ static void stop_points(redis_jobs *r)
     while (r->waiting) {
         rpoint *p = r->waiting;
         r->waiting = p->next;
-        untake(r, p);
+        redis_point_release(r, p);
     }
 }
 
@@ -55,45 +55,42 @@ static int pool_has_points(redis_jobs *r)
     return any;
 }
 
+/* After the loop: the points still running are stopped and waited for,
+ * what finished is written if Redis takes it, and the rest is let go,
+ * pending in Redis for another replica. */
+static void finish(redis_jobs *r)
+{
+    stop_points(r);
+    while (pool_has_points(r))
+        wait_done(r, 50);
+    if (redis_conn_ensure(&r->disp))
+        redis_write_back(r);
+    redis_release_unwritten(r);
+    redis_cache_clear(r);
+}
+
 void *redis_dispatch_main(void *arg)
 {
     thread_name_set("mecanum-redis");
     redis_jobs *r = arg;
     while (!atomic_load(&r->stopping)) {
         if (!redis_conn_ensure(&r->disp)) {
-            pause_s(r, 0.2); /* finished points wait in `done` */
+            redis_dispatch_pause(r, 0.2); /* finished points wait in `done` */
             continue;
         }
-        if (write_back(r) != 0) {
-            pause_s(r, RETRY_S);
+        if (redis_write_back(r) != 0) {
+            redis_dispatch_pause(r, RETRY_S);
             continue;
         }
-        periodic(r);
-        resubmit_waiting(r);
-        if (read_new(r) != 0)
+        redis_watch(r);
+        redis_resubmit_waiting(r);
+        if (redis_read_new(r) != 0)
             continue;
         if (r->held == 0)
-            await_submitted(r);
+            redis_await_submitted(r);
         else if (wait_done(r, r->written ? (long)(WRITE_WAIT_S * 1000) : 50))
             r->next_poll = 0; /* a job submitted here: into the order now */
     }
-    stop_points(r);
-    while (pool_has_points(r))
-        wait_done(r, 50);
-    if (redis_conn_ensure(&r->disp))
-        write_back(r); /* what finished is kept; the rest stays pending */
-    rpoint *left = take_done(r);
-    while (r->written) /* not written: pending in Redis, for another replica */
-        untake(r, written_pop(r));
-    while (left) {
-        rpoint *p = left;
-        left = p->next;
-        untake(r, p);
-    }
-    while (r->cache) {
-        rjob *j = r->cache;
-        r->cache = j->next;
-        rjob_free(j);
-    }
+    finish(r);
     return NULL;
 }

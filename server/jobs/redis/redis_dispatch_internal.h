@@ -1,9 +1,13 @@
 /*
- * redis_dispatch_internal.h - what the parts of the dispatcher thread
- * (redis_dispatch.c, redis_reader.c, redis_writer.c, redis_watcher.c) call
- * of each other.  All of it runs on the dispatcher thread; its state is
- * struct redis_jobs (redis_jobs_internal.h).  Design, threads and lock
- * rule: redis_jobs.h.
+ * redis_dispatch_internal.h - what the four parts of the dispatcher thread
+ * call of each other:
+ *   redis_dispatch.c  the thread's loop, its waits and its stop;
+ *   redis_reader.c    points read from the job streams, handed to the pool;
+ *   redis_writer.c    computed points written back, acknowledged, let go;
+ *   redis_watcher.c   the job cache and the periodic work.
+ * All of it runs on the dispatcher thread, on its connection `disp`, and
+ * keeps its state in struct redis_jobs (redis_jobs_internal.h).  Design,
+ * threads and lock rule: redis_jobs.h.
  */
 #ifndef MECANUM_REDIS_DISPATCH_INTERNAL_H
 #define MECANUM_REDIS_DISPATCH_INTERNAL_H
@@ -13,28 +17,48 @@
 #define WRITE_WAIT_S 0.02 /* a computed point waits this long at most for others to be written with */
 #define RETRY_S 0.2       /* after Redis refused a write-back (or went away) */
 
-/* redis_dispatch.c */
-void pause_s(redis_jobs *r, double s);
+/* ---- redis_dispatch.c ---- */
 
-/* redis_reader.c */
-size_t room(const redis_jobs *r);
-rjob *next_to_read(redis_jobs *r, size_t room, size_t *share);
-int took_from(redis_jobs *r, rjob *j, const redisReply *xread);
-int claim_idle(redis_jobs *r);
-int read_new(redis_jobs *r);
-void resubmit_waiting(redis_jobs *r);
-int await_submitted(redis_jobs *r);
+/* Sleeps `s`, waking early only to stop. */
+void redis_dispatch_pause(redis_jobs *r, double s);
 
-/* redis_writer.c */
-void untake(redis_jobs *r, rpoint *p);
-int ack_only(redis_jobs *r, const rjob *j, const char *entry);
-rpoint *take_done(redis_jobs *r);
-rpoint *written_pop(redis_jobs *r);
-int write_back(redis_jobs *r);
+/* ---- redis_reader.c ---- */
 
-/* redis_watcher.c */
-void rjob_free(rjob *j);
-int fail_job(redis_jobs *r, rjob *j, const api_error *e);
-void periodic(redis_jobs *r);
+/* Points the window can still take. */
+size_t redis_window_room(const redis_jobs *r);
+/* The queued job whose turn it is to be read and its share of `room`;
+ * NULL if none has unread points. */
+rjob *redis_next_to_read(redis_jobs *r, size_t room, size_t *share);
+/* Takes the entries an XREADGROUP of j's stream returned.  Count or -ENOTCONN. */
+int redis_take_read_reply(redis_jobs *r, rjob *j, const redisReply *xread);
+/* New points from the queued jobs in turn.  Count or -ENOTCONN. */
+int redis_read_new(redis_jobs *r);
+/* Takes over points idle past claim_after_s (XAUTOCLAIM).  0 or -ENOTCONN. */
+int redis_claim_idle(redis_jobs *r);
+/* Offers the pool again the points it refused. */
+void redis_resubmit_waiting(redis_jobs *r);
+/* Holding nothing: waits in Redis for a job submitted anywhere.  0 or -ENOTCONN. */
+int redis_await_submitted(redis_jobs *r);
+
+/* ---- redis_writer.c ---- */
+
+/* Settles the points back from the pool and writes those due.  0, or -1:
+ * Redis could not be told, wait RETRY_S. */
+int redis_write_back(redis_jobs *r);
+/* Acknowledges and deletes one entry of j's stream, nothing written.  0 or -ENOTCONN. */
+int redis_entry_ack(redis_jobs *r, const rjob *j, const char *entry);
+/* Lets a point go (its entry stays as Redis has it) and frees it. */
+void redis_point_release(redis_jobs *r, rpoint *p);
+/* On stop: every point back from the pool and not written, let go. */
+void redis_release_unwritten(redis_jobs *r);
+
+/* ---- redis_watcher.c ---- */
+
+/* The periodic work, each part when due: the active set, the heartbeat, claims. */
+void redis_watch(redis_jobs *r);
+/* Ends j failed in Redis and stops its points here.  0 or -ENOTCONN. */
+int redis_job_fail(redis_jobs *r, rjob *j, const api_error *e);
+/* On stop: every cached job freed. */
+void redis_cache_clear(redis_jobs *r);
 
 #endif

@@ -1,6 +1,8 @@
-/* redis_reader.c - the dispatcher's reading: points from the queued
- * jobs' streams in turn while the window has room, handed to the pool.
- * See redis_jobs.h for the design, threads and lock rule. */
+/* redis_reader.c - the dispatcher's reading of points: new ones from the
+ * queued jobs' streams in turn while the window has room (XREADGROUP),
+ * idle ones of dead replicas (XAUTOCLAIM, with their delivery count), the
+ * idle wait on `submitted`, and each point's handoff to the pool.  See
+ * redis_jobs.h for the design, threads and lock rule. */
 #include "redis_dispatch_internal.h"
 
 #include <errno.h>
@@ -54,17 +56,17 @@ static int take_entry(redis_jobs *r, rjob *j, const char *entry, size_t k, long 
         api_error_set(&e, 500, "point_lost", NULL,
                       "point %zu was taken %lld times by replicas that stopped before finishing it", k,
                       deliveries);
-        if (fail_job(r, j, &e) != 0)
+        if (redis_job_fail(r, j, &e) != 0)
             return -ENOTCONN;
     } else if (!j->ended && redis_wall_s() > j->deadline) {
         api_error_set(&e, 504, "deadline_exceeded", NULL, "the sweep ran longer than its limit of %g s",
                       r->cfg.deadline_s);
-        if (fail_job(r, j, &e) != 0)
+        if (redis_job_fail(r, j, &e) != 0)
             return -ENOTCONN;
     }
     if (j->ended || k >= j->sw.points) {
         atomic_fetch_add(&r->skipped, 1);
-        return ack_only(r, j, entry);
+        return redis_entry_ack(r, j, entry);
     }
     rpoint *p = calloc(1, sizeof *p);
     if (!p)
@@ -124,7 +126,7 @@ static int take_entries(redis_jobs *r, rjob *j, const redisReply *entries, int c
         }
         int rc;
         if (!id || k < 0 || strcmp(id, j->id) != 0)
-            rc = ack_only(r, j, e->element[0]->str); /* not ours: never parseable */
+            rc = redis_entry_ack(r, j, e->element[0]->str); /* not ours: never parseable */
         else
             rc = take_entry(r, j, e->element[0]->str, (size_t)k,
                             claimed ? delivery_count(r, j, e->element[0]->str) : 1);
@@ -134,7 +136,7 @@ static int take_entries(redis_jobs *r, rjob *j, const redisReply *entries, int c
     return (int)entries->elements;
 }
 
-size_t room(const redis_jobs *r)
+size_t redis_window_room(const redis_jobs *r)
 {
     return r->held < r->cfg.window ? r->cfg.window - r->held : 0;
 }
@@ -176,10 +178,10 @@ static int claim_job(redis_jobs *r, rjob *j, size_t n)
     return rc;
 }
 
-int claim_idle(redis_jobs *r)
+int redis_claim_idle(redis_jobs *r)
 {
-    for (size_t i = 0; i < r->norder && room(r) > 0; i++)
-        if (!r->order[i]->ended && claim_job(r, r->order[i], room(r)) != 0)
+    for (size_t i = 0; i < r->norder && redis_window_room(r) > 0; i++)
+        if (!r->order[i]->ended && claim_job(r, r->order[i], redis_window_room(r)) != 0)
             return -ENOTCONN;
     return 0;
 }
@@ -187,7 +189,7 @@ int claim_idle(redis_jobs *r)
 /* What XREADGROUP on j's stream gave (directly or from CELLS_LUA): its
  * entries taken; none left marks j drained until the next refresh.
  * Returns how many, or -ENOTCONN. */
-int took_from(redis_jobs *r, rjob *j, const redisReply *xread)
+int redis_take_read_reply(redis_jobs *r, rjob *j, const redisReply *xread)
 {
     int taken = 0;
     if (redis_reply_is(xread, REDIS_REPLY_ARRAY) && xread->elements == 1) {
@@ -209,7 +211,7 @@ static int read_job(redis_jobs *r, rjob *j, size_t n)
                                      r->cfg.replica, (unsigned long)n, j->stream);
     if (!rep)
         return -ENOTCONN;
-    const int taken = took_from(r, j, rep);
+    const int taken = redis_take_read_reply(r, j, rep);
     freeReplyObject(rep);
     return taken < 0 ? taken : 0;
 }
@@ -217,7 +219,7 @@ static int read_job(redis_jobs *r, rjob *j, size_t n)
 /* The queued jobs take turns: the next one after the job read from last
  * that still has unread points, and its share of `room` (at most the
  * room); it becomes the one read from last.  NULL if none. */
-rjob *next_to_read(redis_jobs *r, size_t room, size_t *share)
+rjob *redis_next_to_read(redis_jobs *r, size_t room, size_t *share)
 {
     size_t live = 0, first = 0;
     for (size_t i = 0; i < r->norder; i++)
@@ -242,12 +244,12 @@ rjob *next_to_read(redis_jobs *r, size_t room, size_t *share)
  * on every replica.  (Most reads ride on a finished point's write, in
  * CELLS_LUA; this fills what is left.)  Returns how many points were
  * taken, or -ENOTCONN. */
-int read_new(redis_jobs *r)
+int redis_read_new(redis_jobs *r)
 {
     const size_t held = r->held;
-    for (size_t tries = 0; tries < r->norder && room(r) > 0; tries++) {
+    for (size_t tries = 0; tries < r->norder && redis_window_room(r) > 0; tries++) {
         size_t share = 0;
-        rjob *j = next_to_read(r, room(r), &share);
+        rjob *j = redis_next_to_read(r, redis_window_room(r), &share);
         if (!j)
             break;
         if (read_job(r, j, share) != 0)
@@ -257,7 +259,7 @@ int read_new(redis_jobs *r)
 }
 
 /* Points the pool refused (its queue was full), offered again. */
-void resubmit_waiting(redis_jobs *r)
+void redis_resubmit_waiting(redis_jobs *r)
 {
     rpoint *list = r->waiting;
     r->waiting = NULL;
@@ -274,7 +276,7 @@ void resubmit_waiting(redis_jobs *r)
 /* With nothing held: waits up to IDLE_MS in Redis for a job submitted
  * anywhere (its points all queued), so every idle replica starts on it at
  * once.  -ENOTCONN. */
-int await_submitted(redis_jobs *r)
+int redis_await_submitted(redis_jobs *r)
 {
     redisReply *rep = redis_conn_cmd(&r->disp, "XREAD COUNT 100 BLOCK %d STREAMS " RK_SUBMITTED " %s", IDLE_MS,
                                      r->submitted_seen);
@@ -282,7 +284,7 @@ int await_submitted(redis_jobs *r)
         return -ENOTCONN;
     if (redis_reply_is(rep, REDIS_REPLY_ERROR)) { /* e.g. LOADING: it answers at once, so wait here */
         freeReplyObject(rep);
-        pause_s(r, IDLE_MS / 1000.0);
+        redis_dispatch_pause(r, IDLE_MS / 1000.0);
         return 0;
     }
     /* [[stream, [[id, fields]...]]]: the last id read */

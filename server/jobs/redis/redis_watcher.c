@@ -1,6 +1,8 @@
-/* redis_watcher.c - the dispatcher's watching: the jobs this replica
- * knows of, the active set re-read, overdue and lost jobs failed, the
- * heartbeat.  See redis_jobs.h for the design, threads and lock rule. */
+/* redis_watcher.c - the dispatcher's periodic work: the cache of the jobs
+ * this replica knows of, refreshed from the active set every POLL_S (jobs
+ * that ended elsewhere stopped, overdue and lost ones failed, idle ones
+ * forgotten), the heartbeat on the points held here, and the timer of the
+ * claims.  See redis_jobs.h for the design, threads and lock rule. */
 #include "redis_dispatch_internal.h"
 
 #include <errno.h>
@@ -14,7 +16,7 @@
 #define POLL_S 0.25       /* active set re-read: a cancel stops points, a new job starts, within this */
 #define CACHE_IDLE_S 10.0 /* a job with no points here is forgotten after this */
 
-void rjob_free(rjob *j)
+static void rjob_free(rjob *j)
 {
     sweep_free(&j->sw);
     free(j);
@@ -77,7 +79,7 @@ static rjob *rjob_get(redis_jobs *r, const char *id)
  * then nothing changes here and the caller keeps its point or stream
  * entry, so the end is tried again (acknowledging the entry regardless
  * left a job "running" in Redis with a point that would never be written). */
-int fail_job(redis_jobs *r, rjob *j, const api_error *e)
+int redis_job_fail(redis_jobs *r, rjob *j, const api_error *e)
 {
     const int rc = redis_job_end(&r->disp, &r->cfg, j->id, "failed", e);
     if (rc < 0) /* -ENOTCONN, or an error reply (-EAGAIN): not recorded */
@@ -129,7 +131,7 @@ static void fail_overdue(redis_jobs *r)
             continue;
         api_error_set(&e, 504, "deadline_exceeded", NULL, "the sweep ran longer than its limit of %g s",
                       r->cfg.deadline_s);
-        fail_job(r, j, &e);
+        redis_job_fail(r, j, &e);
     }
 }
 
@@ -144,7 +146,7 @@ static void fail_lost(redis_jobs *r, const redisReply *lost)
             continue;
         rjob *j = rjob_get(r, lost->element[i]->str);
         if (j)
-            fail_job(r, j, &e);
+            redis_job_fail(r, j, &e);
     }
 }
 
@@ -225,7 +227,9 @@ static void heartbeat(redis_jobs *r)
     }
 }
 
-void periodic(redis_jobs *r)
+/* A refresh that failed (Redis gone, or out of memory) leaves the rest to
+ * the next turn of the loop, which retries it. */
+void redis_watch(redis_jobs *r)
 {
     const double now = clock_mono_s();
     if (now >= r->next_poll) {
@@ -239,7 +243,17 @@ void periodic(redis_jobs *r)
         r->next_heartbeat = now + r->cfg.claim_after_s / 3;
     }
     if (now >= r->next_claim) {
-        claim_idle(r);
+        redis_claim_idle(r);
         r->next_claim = now + fmax(0.25, r->cfg.claim_after_s / 4);
+    }
+}
+
+/* On stop, once no point is held: every cached job freed. */
+void redis_cache_clear(redis_jobs *r)
+{
+    while (r->cache) {
+        rjob *j = r->cache;
+        r->cache = j->next;
+        rjob_free(j);
     }
 }

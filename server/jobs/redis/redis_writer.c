@@ -1,6 +1,8 @@
-/* redis_writer.c - the dispatcher's writing: computed points' cells back
- * to Redis in batches, each acknowledged.  See redis_jobs.h for the
- * design, threads and lock rule. */
+/* redis_writer.c - the dispatcher's writing back: the points the workers
+ * hand back (the done list), computed ones written to Redis in batches and
+ * acknowledged in the same call, failed ones settled, and a retry after
+ * RETRY_S when Redis refused.  See redis_jobs.h for the design, threads
+ * and lock rule. */
 #include "redis_dispatch_internal.h"
 
 #include <errno.h>
@@ -13,7 +15,8 @@
 
 #define WRITE_MAX REDIS_WRITE_MAX
 
-void untake(redis_jobs *r, rpoint *p)
+/* Done with p here: out of the taken list and the window. */
+void redis_point_release(redis_jobs *r, rpoint *p)
 {
     for (rpoint **pp = &r->taken; *pp; pp = &(*pp)->next_taken)
         if (*pp == p) {
@@ -27,7 +30,7 @@ void untake(redis_jobs *r, rpoint *p)
 }
 
 /* 0 when acknowledged, -ENOTCONN. */
-int ack_only(redis_jobs *r, const rjob *j, const char *entry)
+int redis_entry_ack(redis_jobs *r, const rjob *j, const char *entry)
 {
     const char *argv[] = {"EVAL", ACK_LUA, "1", j->stream, entry};
     redisReply *rep = redis_conn_argv(&r->disp, 5, argv, NULL);
@@ -84,7 +87,7 @@ static int write_cells(redis_jobs *r, rpoint *list, size_t n)
     const char *argv[HEAD + 4 * WRITE_MAX + AHEAD + 5 * WRITE_MAX];
     size_t lens[sizeof argv / sizeof argv[0]];
     size_t share = 0;
-    rjob *next = atomic_load(&r->stopping) ? NULL : next_to_read(r, room(r) + n, &share);
+    rjob *next = atomic_load(&r->stopping) ? NULL : redis_next_to_read(r, redis_window_room(r) + n, &share);
     char nkeys[16], count[24], ttl[24], now[32];
     snprintf(nkeys, sizeof nkeys, "%zu", 1 + 4 * n);
     snprintf(count, sizeof count, "%zu", next ? share : 0);
@@ -112,7 +115,7 @@ static int write_cells(redis_jobs *r, rpoint *list, size_t n)
     for (const rpoint *p = list; i < n; p = p->next, i++)
         count_written(r, p, arr && i < rep->elements ? rep->element[i] : rep);
     if (next && arr && rep->elements == n + 1)
-        took_from(r, next, rep->element[n]); /* a lost connection here: the entries wait, as above */
+        redis_take_read_reply(r, next, rep->element[n]); /* a lost connection here: the entries wait, as above */
     freeReplyObject(rep);
     return 0;
 }
@@ -125,18 +128,18 @@ static int settle_failed(redis_jobs *r, rpoint *p)
         if (!p->job->ended)
             return 0; /* stopped for shutdown: left pending for another replica */
         atomic_fetch_add(&r->skipped, 1);
-        return ack_only(r, p->job, p->entry);
+        return redis_entry_ack(r, p->job, p->entry);
     }
     /* the first failure stops the sweep, as in memory; if Redis cannot be
-     * told now, write_back keeps the point and settles it again later */
-    if (fail_job(r, p->job, &p->err) != 0)
+     * told now, redis_write_back keeps the point and settles it again later */
+    if (redis_job_fail(r, p->job, &p->err) != 0)
         return -ENOTCONN;
     atomic_fetch_add(&r->failed_points, 1);
-    return ack_only(r, p->job, p->entry);
+    return redis_entry_ack(r, p->job, p->entry);
 }
 
 /* The points the workers handed back since last time. */
-rpoint *take_done(redis_jobs *r)
+static rpoint *take_done(redis_jobs *r)
 {
     ms_mutex_lock(&r->lock);
     rpoint *list = r->done;
@@ -158,7 +161,7 @@ static void written_push(redis_jobs *r, rpoint *p)
     r->nwritten++;
 }
 
-rpoint *written_pop(redis_jobs *r)
+static rpoint *written_pop(redis_jobs *r)
 {
     rpoint *p = r->written;
     r->written = p->next;
@@ -189,7 +192,7 @@ static int write_due(redis_jobs *r)
 /* Settles the points the workers handed back and writes what is due.
  * -1 when Redis could not be told (gone, or refusing): what was not
  * settled is kept, and the caller waits RETRY_S before trying again. */
-int write_back(redis_jobs *r)
+int redis_write_back(redis_jobs *r)
 {
     for (rpoint *list = take_done(r), *p; (p = list);) {
         list = p->next;
@@ -206,7 +209,7 @@ int write_back(redis_jobs *r)
             ms_mutex_unlock(&r->lock);
             return -1;
         } else {
-            untake(r, p);
+            redis_point_release(r, p);
         }
     }
     while (write_due(r)) {
@@ -216,7 +219,21 @@ int write_back(redis_jobs *r)
             return -1;
         }
         for (size_t i = 0; i < n; i++)
-            untake(r, written_pop(r));
+            redis_point_release(r, written_pop(r));
     }
     return 0;
+}
+
+/* On stop: the points back from the pool and not written are let go; they
+ * stay pending in Redis, for another replica. */
+void redis_release_unwritten(redis_jobs *r)
+{
+    rpoint *left = take_done(r);
+    while (r->written)
+        redis_point_release(r, written_pop(r));
+    while (left) {
+        rpoint *p = left;
+        left = p->next;
+        redis_point_release(r, p);
+    }
 }
