@@ -12,7 +12,7 @@
  * Threads: hiredis contexts are not thread-safe, so neither is this: each
  * redis_conn belongs to one thread at a time.  The caller either keeps it
  * on one thread (the sweep dispatcher's) or holds its own mutex around
- * every call (the HTTP side's, see redis_jobs.c).
+ * every call (the HTTP side's, see redis_requests.c).
  *
  * Replies: redis_conn_cmd returns the reply (the caller frees it with
  * freeReplyObject) for every answer, REDIS_REPLY_ERROR included, and NULL

@@ -12,8 +12,6 @@
 
 #include "base/clock.h"
 
-/* ---- metrics and lifecycle ---- */
-
 void redis_jobs_write_metrics(redis_jobs *r, outbuf *b)
 {
     size_t in_pool;
@@ -149,7 +147,8 @@ void redis_jobs_destroy(redis_jobs *r)
     free(r);
 }
 
-/* The Redis store of job_store.h. */
+/* ---- the Redis store of job_store.h ---- */
+
 static int store_submit(void *impl, sweep *s, const char *client, char *id)
 {
     int rc = redis_jobs_submit(impl, s, client, id);

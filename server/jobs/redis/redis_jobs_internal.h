@@ -1,7 +1,9 @@
 /*
- * redis_jobs_internal.h - the state shared by redis_jobs.c (the HTTP side:
- * submit, info, result, cancel) and redis_dispatch.c (the dispatcher
- * thread).  Design, threads and lock rule: redis_jobs.h.
+ * redis_jobs_internal.h - the state of the Redis job store, shared by its
+ * files: redis_jobs.c (the store: create, stop, destroy, metrics),
+ * redis_requests.c (the HTTP side: submit, info, result, cancel) and the
+ * dispatcher thread (redis_dispatch_internal.h lists its parts).  Design,
+ * threads and lock rule: redis_jobs.h.
  */
 #ifndef MECANUM_REDIS_JOBS_INTERNAL_H
 #define MECANUM_REDIS_JOBS_INTERNAL_H

@@ -1,14 +1,20 @@
-/* redis_scripts.c - the Lua scripts the server sends to Redis (EVAL).
- * See redis_scripts.h. */
+/* redis_scripts.c - the Lua scripts the server sends to Redis (EVAL), each
+ * with its caller, KEYS, ARGV and reply in the comment above it.  A script
+ * runs atomically: no other client sees it half done.  See
+ * redis_scripts.h. */
 #include "redis_scripts.h"
 
-/* Admission, atomic: the client's unfinished jobs (forgetting ended ones)
- * against its cap, then the kept jobs (forgetting expired ones, then the
- * finished one that ended first) against max_kept; then the record, the
- * job's points stream with its consumer group, and its place in the active
- * set.  KEYS: jobs zset, client set, job hash, points stream.  ARGV: id,
- * max_kept, max_per_client, created, expire_s, field/value pairs...
- * Returns 0, -1 (client cap) or -2 (kept jobs all unfinished). */
+/* ADMIT_LUA (redis_jobs_submit): admits a job atomically against the caps.
+ * First the client's unfinished jobs (forgetting ended ones) against its
+ * cap, then the kept jobs (forgetting expired ones, then deleting the
+ * finished one that ended first) against max_kept; then writes the
+ * record, creates the points stream with its group "workers" and adds the
+ * id to the active set.  The points themselves are XADDed afterwards.
+ *   KEYS  1 jobs zset, 2 client:<c> set, 3 job:<id> hash, 4 points:<id>
+ *   ARGV  1 id, 2 max_kept, 3 max_per_client (0: no cap), 4 created (Unix
+ *         s), 5 expire_s (for KEYS 2-4), 6... the record's field/value pairs
+ *   Reply 0 admitted; -1 the client's cap is reached, -2 the kept jobs
+ *         are all unfinished (for either, the job is not written) */
 const char ADMIT_LUA[] =
     "local P='" RK_PREFIX "'\n"
     "local function st(id) return redis.call('HGET',P..'job:'..id,'status') end\n"
@@ -36,9 +42,13 @@ const char ADMIT_LUA[] =
     "for i=2,4 do redis.call('EXPIRE',KEYS[i],ARGV[5]) end\n"
     "return 0\n";
 
-/* Ends a queued job; its points not yet computed go with its stream.
- * KEYS: hash, cells, seen, points stream.  ARGV: id, status, ttl_s,
- * finished, field/value pairs...  Returns 1 if ended now, else 0. */
+/* END_LUA (redis_job_end): ends a queued job as failed or cancelled; its
+ * points not yet computed go with its stream, and it leaves the active set
+ * and its client's set.
+ *   KEYS  1 job:<id> hash, 2 cells:<id>, 3 seen:<id>, 4 points:<id>
+ *   ARGV  1 id, 2 status, 3 ttl_s (for KEYS 1-3), 4 finished (Unix s),
+ *         5... field/value pairs to add (err_*), if any
+ *   Reply 1 ended by this call, 0 not queued (ended already, or unknown) */
 const char END_LUA[] =
     "if redis.call('HGET',KEYS[1],'status')~='queued' then return 0 end\n"
     "local c=redis.call('HGET',KEYS[1],'client')\n"
@@ -50,10 +60,13 @@ const char END_LUA[] =
     "redis.call('SREM','" RK_PREFIX "client:'..c,ARGV[1])\n"
     "return 1\n";
 
-/* DELETE of a job that has ended: forget it.  KEYS: hash, cells, seen,
- * points stream (gone already, unless the record was odd), jobs zset.
- * ARGV: id.  Returns 1 if it existed and had ended, 0 if it is
- * queued (the caller ends it with END_LUA), -1 if unknown. */
+/* FORGET_LUA (redis_jobs_cancel): a DELETE of a job that has ended deletes
+ * its keys; a queued one is left to END_LUA.
+ *   KEYS  1 job:<id> hash, 2 cells:<id>, 3 seen:<id>, 4 points:<id> (gone
+ *         already, unless the record was odd), 5 jobs zset
+ *   ARGV  1 id
+ *   Reply 1 it had ended and is forgotten, 0 it is queued (nothing
+ *         changed), -1 unknown */
 const char FORGET_LUA[] =
     "local s=redis.call('HGET',KEYS[1],'status')\n"
     "if not s then return -1 end\n"
@@ -62,18 +75,21 @@ const char FORGET_LUA[] =
     "redis.call('ZREM',KEYS[5],ARGV[1])\n"
     "return 1\n";
 
-/* The cells of n points (as many as write_cells sends), each acknowledged
- * in the same step, after its writes (Redis does not undo a script that
- * fails midway: a point whose write failed stays pending, so it is
- * written again, never lost); a job's last point also drops its stream.
- * Then, in the same round trip, up to ARGV[1] new entries of the stream
- * KEYS[1] for consumer ARGV[2], as XREADGROUP gives them (pcall: a missing
- * group comes back as an error, not thrown).  KEYS: the stream to read,
- * then per point its hash, cells, seen, stream.  ARGV: count, consumer,
- * ttl_s, now, then per point offset, bytes, k, id, entry.  Returns one code
- * per point, -1 (job not queued: nothing written), 0 (written before), 1
- * (counted), 2 (the job's last point: it is done), and the entries read,
- * if any. */
+/* CELLS_LUA (the writer's write_cells): writes the cells of n computed
+ * points and acknowledges each (XACK, XDEL) after its writes: Redis does
+ * not undo a script that fails midway, so a point whose write failed stays
+ * pending and is written again, never lost.  A job's last point ends it
+ * done and drops its stream.  Then, in the same round trip, reads up to
+ * ARGV 1 new entries of KEYS 1 for the reader (pcall: a missing group
+ * comes back as an error in the reply, not thrown).
+ *   KEYS  1 the stream to read next, then per point (4 each) job:<id>,
+ *         cells:<id>, seen:<id>, points:<id>
+ *   ARGV  1 count to read (0: none), 2 consumer, 3 ttl_s, 4 now (Unix s),
+ *         then per point (5 each) byte offset, cells (binary), k, id, entry
+ *   Reply an array: per point -1 (job not queued: acknowledged, nothing
+ *         written), 0 (counted before: the same bytes written again),
+ *         1 (counted), 2 (the job's last point: it is done); then, if
+ *         ARGV 1 > 0, XREADGROUP's reply */
 const char CELLS_LUA[] =
     "local function ack(st,entry)\n"
     "  redis.call('XACK',st,'" RK_GROUP "',entry)\n"
@@ -104,12 +120,21 @@ const char CELLS_LUA[] =
     "end\n"
     "return out\n";
 
+/* ACK_LUA (redis_entry_ack): drops one entry of a points stream without
+ * writing, acknowledged and deleted in one round trip.
+ *   KEYS  1 points:<id>
+ *   ARGV  1 the entry's id
+ *   Reply XDEL's count (1, or 0 if it was gone); the caller needs only
+ *         an answer */
 const char ACK_LUA[] = "redis.call('XACK',KEYS[1],'" RK_GROUP "',ARGV[1])\n"
                        "return redis.call('XDEL',KEYS[1],ARGV[1])\n";
 
-/* The queued jobs: { ids whose stream is there, sorted; ids whose stream is
- * gone (Redis lost it) }.  Drops ended and unknown jobs from the set.
- * KEYS: the active set. */
+/* ACTIVE_LUA (the watcher's refresh): the queued jobs, in one read.  Drops
+ * the ids of ended and unknown jobs from the active set on the way.
+ *   KEYS  1 the active set
+ *   ARGV  none
+ *   Reply {ok, lost}: ok the queued jobs whose stream is there, sorted by
+ *         id; lost the queued jobs whose stream is gone (Redis lost it) */
 const char ACTIVE_LUA[] =
     "local ok,lost={},{}\n"
     "for _,id in ipairs(redis.call('SMEMBERS',KEYS[1])) do\n"

@@ -1,8 +1,10 @@
 /*
- * redis_scripts.h - the names the server gives its keys in Redis, and the
- * Lua scripts it sends (EVAL), in one place.  What each key holds:
- * redis_jobs.h.  Each script's KEYS, ARGV and reply are written beside
- * its text in redis_scripts.c.
+ * redis_scripts.h - the names of the server's keys in Redis, and the Lua
+ * scripts it sends (EVAL), in one place.  What each key holds:
+ * redis_jobs.h.  Each script's KEYS, ARGV and reply are written above its
+ * text in redis_scripts.c.  Besides their KEYS, the scripts touch keys
+ * whose names they build (the active set, a client's set, job:<id>): one
+ * Redis, not Redis Cluster.
  */
 #ifndef MECANUM_REDIS_SCRIPTS_H
 #define MECANUM_REDIS_SCRIPTS_H
@@ -14,11 +16,11 @@
 #define RK_GROUP "workers"
 #define RK_KEY_MAX 96 /* "mecanum:<what>:<id>" */
 
-extern const char ADMIT_LUA[];
-extern const char END_LUA[];
-extern const char FORGET_LUA[];
-extern const char CELLS_LUA[];
-extern const char ACK_LUA[];
-extern const char ACTIVE_LUA[];
+extern const char ADMIT_LUA[];  /* a job in, against the caps */
+extern const char END_LUA[];    /* a queued job failed or cancelled */
+extern const char FORGET_LUA[]; /* an ended job deleted */
+extern const char CELLS_LUA[];  /* computed points written and acknowledged, the next read */
+extern const char ACK_LUA[];    /* a stream entry dropped unwritten */
+extern const char ACTIVE_LUA[]; /* the queued jobs, and those whose points are lost */
 
 #endif
