@@ -50,13 +50,14 @@ mecanum_layer(mecanum_base SOURCES base/compress.c base/lock_order.c
               DEPS ZLIB::ZLIB)
 mecanum_layer(mecanum_pool SOURCES sched/pool.c sched/fair_queue.c sched/budget.c
               DEPS mecanum_base mecanum_model_api_symbols)
+mecanum_layer(mecanum_redis_client SOURCES jobs/redis/client/redis_url.c jobs/redis/client/redis_resolve.c
+              jobs/redis/client/redis_conn.c
+              DEPS mecanum_base PkgConfig::HIREDIS)
 mecanum_layer(mecanum_jobs SOURCES jobs/sweep_jobs.c jobs/job_id.c
               DEPS mecanum_pool)
-mecanum_layer(mecanum_redis_jobs SOURCES jobs/redis/redis_url.c jobs/redis/redis_resolve.c
-              jobs/redis/redis_conn.c jobs/redis/redis_scripts.c jobs/redis/redis_jobs.c
-              jobs/redis/redis_requests.c jobs/redis/redis_dispatch.c jobs/redis/redis_reader.c
-              jobs/redis/redis_writer.c jobs/redis/redis_watcher.c
-              DEPS mecanum_jobs PkgConfig::HIREDIS)
+mecanum_layer(mecanum_redis_jobs SOURCES jobs/redis/redis_scripts.c jobs/redis/redis_jobs.c jobs/redis/redis_requests.c
+              jobs/redis/redis_dispatch.c jobs/redis/redis_reader.c jobs/redis/redis_writer.c jobs/redis/redis_watcher.c
+              DEPS mecanum_jobs mecanum_redis_client)
 mecanum_layer(mecanum_http SOURCES http/client_addr.c http/conn_guard.c http/replies.c http/request_body.c
               http/response_gzip.c http/static_files.c http/metrics.c http/config.c
               DEPS mecanum_redis_jobs PkgConfig::MHD mecanum_build_info)

@@ -17,8 +17,8 @@
 #
 # Usage: cmake -DROOT=<source root> [-DSTAMP=<file>] -P check_layers.cmake
 cmake_minimum_required(VERSION 3.18)
-set(LAYERS model api cli server/base server/sched server/jobs server/jobs/redis
-    server/http server/endpoints server/main)
+set(LAYERS model api cli server/base server/sched server/jobs/redis/client server/jobs
+    server/jobs/redis server/http server/endpoints server/main)
 set(MODEL_FOR_SERVER model/invariant.h model/build_info.h)
 
 # The layer of a path relative to ROOT: its folder, if that is a layer; else "".

@@ -137,11 +137,11 @@ set_tests_properties(test_sched PROPERTIES TIMEOUT 300)
 # --redis: the URL parser, then three servers sharing a real Debian
 # redis-server the test starts on a free port (skipped, exit 77, when
 # redis-server is not installed).
-add_executable(test_redis_url test_redis_url.c ${CMAKE_SOURCE_DIR}/server/jobs/redis/redis_url.c)
+add_executable(test_redis_url test_redis_url.c ${CMAKE_SOURCE_DIR}/server/jobs/redis/client/redis_url.c)
 add_test(NAME test_redis_url COMMAND test_redis_url)
 # The host-name lookup off the caller's thread, with getaddrinfo scripted
 # (a lookup that hangs, fails, changes its answer) by link-time wraps.
-add_executable(test_redis_resolve test_redis_resolve.c ${CMAKE_SOURCE_DIR}/server/jobs/redis/redis_resolve.c
+add_executable(test_redis_resolve test_redis_resolve.c ${CMAKE_SOURCE_DIR}/server/jobs/redis/client/redis_resolve.c
                ${CMAKE_SOURCE_DIR}/server/base/lock_order.c)
 target_include_directories(test_redis_resolve PRIVATE ${CMAKE_SOURCE_DIR}/server)
 target_link_libraries(test_redis_resolve PRIVATE Threads::Threads)
@@ -152,8 +152,8 @@ set_tests_properties(test_redis_resolve PROPERTIES TIMEOUT 120) # a lookup that 
 # name up on its caller's thread (a fake Redis; getaddrinfo wrapped in our
 # objects only, hiredis's own is the C library's).
 pkg_check_modules(TEST_HIREDIS REQUIRED IMPORTED_TARGET hiredis)
-add_executable(test_redis_conn test_redis_conn.c ${CMAKE_SOURCE_DIR}/server/jobs/redis/redis_conn.c
-               ${CMAKE_SOURCE_DIR}/server/jobs/redis/redis_resolve.c ${CMAKE_SOURCE_DIR}/server/jobs/redis/redis_url.c
+add_executable(test_redis_conn test_redis_conn.c ${CMAKE_SOURCE_DIR}/server/jobs/redis/client/redis_conn.c
+               ${CMAKE_SOURCE_DIR}/server/jobs/redis/client/redis_resolve.c ${CMAKE_SOURCE_DIR}/server/jobs/redis/client/redis_url.c
                ${CMAKE_SOURCE_DIR}/server/base/lock_order.c)
 target_include_directories(test_redis_conn PRIVATE ${CMAKE_SOURCE_DIR}/server)
 target_link_libraries(test_redis_conn PRIVATE PkgConfig::TEST_HIREDIS Threads::Threads)

@@ -169,7 +169,7 @@ static int have_redis_server(void)
 /* ---- replicas ---- */
 
 /* Every other replica names Redis "localhost", so the lookup of a name
- * (server/jobs/redis/redis_resolve.c) is on the path too, not only numeric hosts.
+ * (server/jobs/redis/client/redis_resolve.c) is on the path too, not only numeric hosts.
  * Such a replica answers job requests 503 queue_unavailable until its
  * lookup has answered (it never waits for DNS on MHD's thread), so a
  * replica counts as started once its dispatcher is connected. */

@@ -1,5 +1,5 @@
 /*
- * test_redis_conn.c - server/jobs/redis/redis_conn.c connects through the resolver and
+ * test_redis_conn.c - server/jobs/redis/client/redis_conn.c connects through the resolver and
  * never looks a name up on the caller's thread.
  *
  * test_redis_resolve checks the resolver alone, and test_redis uses a host
@@ -36,9 +36,9 @@
 #include <unistd.h>
 
 #include "check.h"
-#include "jobs/redis/redis_conn.h"
-#include "jobs/redis/redis_resolve.h"
-#include "jobs/redis/redis_url.h"
+#include "jobs/redis/client/redis_conn.h"
+#include "jobs/redis/client/redis_resolve.h"
+#include "jobs/redis/client/redis_url.h"
 
 int __real_getaddrinfo(const char *node, const char *service, const struct addrinfo *hints,
                        struct addrinfo **res);

@@ -1,5 +1,5 @@
 /*
- * test_redis_resolve.c - server/jobs/redis/redis_resolve.c: Redis's host name is
+ * test_redis_resolve.c - server/jobs/redis/client/redis_resolve.c: Redis's host name is
  * looked up off the caller's thread, and a lookup that hangs blocks nobody.
  *
  * The test links redis_resolve.c with -Wl,--wrap=getaddrinfo and
@@ -25,7 +25,7 @@
 #include <time.h>
 
 #include "check.h"
-#include "jobs/redis/redis_resolve.h"
+#include "jobs/redis/client/redis_resolve.h"
 
 int __real_getaddrinfo(const char *node, const char *service, const struct addrinfo *hints,
                        struct addrinfo **res);

@@ -2,7 +2,7 @@
  * URLs it must refuse with a reason. */
 #include <string.h>
 
-#include "../server/jobs/redis/redis_url.h"
+#include "../server/jobs/redis/client/redis_url.h"
 #include "check.h"
 
 static void accepts(const char *text, const char *user, const char *pw, const char *host, int port, int db)

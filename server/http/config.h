@@ -12,7 +12,7 @@
 
 #include "api/request.h"
 #include "client_addr.h"
-#include "jobs/redis/redis_url.h"
+#include "jobs/redis/client/redis_url.h"
 
 typedef struct server_config {
     int port;               /* 0: ephemeral */

@@ -90,7 +90,7 @@
 #include "api/sweep_job.h"
 #include "jobs/job_store.h"
 #include "sched/pool.h"
-#include "redis_url.h"
+#include "jobs/redis/client/redis_url.h"
 
 typedef struct redis_jobs redis_jobs;
 

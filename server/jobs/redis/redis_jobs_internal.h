@@ -15,7 +15,7 @@
 
 #include "base/lock_order.h"
 #include "sched/fair_queue.h"
-#include "redis_conn.h"
+#include "jobs/redis/client/redis_conn.h"
 #include "redis_jobs.h"
 #include "redis_scripts.h"
 
