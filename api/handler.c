@@ -1,5 +1,6 @@
 /* handler.c - see handler.h. */
 #include "handler.h"
+#include "../model/bulk.h"
 
 #include <errno.h>
 #include <stdio.h>
@@ -125,7 +126,7 @@ void api_response_free(api_response *r)
 {
     if (!r)
         return;
-    free(r->body);
+    bulk_free(r->body);
     r->body = NULL;
     r->len = 0;
 }

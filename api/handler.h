@@ -4,8 +4,9 @@
  * runs the same three stages (decode, sim_run per model, encode) but spreads
  * them over its threads.
  *
- * Ownership: *out->body is malloc'd; the caller frees it with
- * api_response_free() (accepts NULL).
+ * Ownership: *out->body is bulk memory (model/bulk.h); the caller frees
+ * it with api_response_free() (accepts NULL), or hands it on to be
+ * released with bulk_free().
  */
 #ifndef MECANUM_HANDLER_H
 #define MECANUM_HANDLER_H

@@ -2,6 +2,7 @@
 #include "outbuf.h"
 
 #include "dtoa.h"
+#include "../model/bulk.h"
 #include "../model/invariant.h"
 
 #include <errno.h>
@@ -21,7 +22,7 @@ void outbuf_free(outbuf *b)
 {
     if (!b)
         return;
-    free(b->data);
+    bulk_free(b->data);
     b->data = NULL;
     b->len = b->cap = 0;
 }
@@ -42,7 +43,7 @@ int outbuf_reserve(outbuf *b, size_t n)
         cap = cap > ((size_t)-1) / 2 ? need : cap * 2;
     if (b->max && cap > b->max + 1)
         cap = b->max + 1;
-    char *p = realloc(b->data, cap);
+    char *p = bulk_realloc(b->data, cap, b->len);
     if (!p) {
         b->failed = 1;
         return -ENOMEM;

@@ -6,8 +6,9 @@
  * writes are ignored, and outbuf_failed() reports it.  Callers check once at
  * the end.
  *
- * Ownership: the buffer owns `data`; outbuf_free() releases it (accepts NULL);
- * outbuf_steal() hands it to the caller, who frees it with free().
+ * Ownership: the buffer owns `data`, bulk memory (model/bulk.h: warm on a
+ * server worker); outbuf_free() releases it (accepts NULL); outbuf_steal()
+ * hands it to the caller, who releases it with bulk_free(), never free().
  */
 #ifndef MECANUM_OUTBUF_H
 #define MECANUM_OUTBUF_H
@@ -47,7 +48,7 @@ void outbuf_doubles(outbuf *b, const double *v, size_t n, char sep, int csv);
 /* The same for v[0], v[stride], ..., v[(n - 1) stride] (a CSV row). */
 void outbuf_doubles_strided(outbuf *b, const double *v, size_t stride, size_t n, char sep, int csv);
 int outbuf_failed(const outbuf *b);
-/* NUL-terminates, returns the data (caller frees), and resets *b. NULL if failed. */
+/* NUL-terminates, returns the data (caller bulk_free()s it), and resets *b. NULL if failed. */
 char *outbuf_steal(outbuf *b, size_t *len);
 
 #ifdef __cplusplus

@@ -9,5 +9,5 @@ target_compile_definitions(bench_solve PRIVATE BENCH_DIR="${CMAKE_CURRENT_SOURCE
 # gzip of the API's replies (server/base/compress.c, compiled in: it needs only zlib).
 find_package(ZLIB REQUIRED)
 add_executable(bench_gzip bench_gzip.c ${CMAKE_SOURCE_DIR}/server/base/compress.c)
-target_include_directories(bench_gzip PRIVATE ${CMAKE_SOURCE_DIR}/server)
+target_include_directories(bench_gzip PRIVATE ${CMAKE_SOURCE_DIR}/server ${CMAKE_SOURCE_DIR})
 target_link_libraries(bench_gzip PRIVATE mecanum_api ZLIB::ZLIB)

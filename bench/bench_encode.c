@@ -49,7 +49,7 @@ static double time_encode(const api_request *req, const sim_result *r, api_forma
             return NAN;
         best = fmin(best, now() - t0);
         *len = out.len;
-        free(out.body);
+        api_response_free(&out);
     }
     return best;
 }

@@ -16,6 +16,7 @@
 #include <time.h>
 
 #include "base/compress.h"
+#include "bulk.h"
 #include "handler.h"
 #include "simulate.h"
 
@@ -53,7 +54,7 @@ static void gzip_rows(size_t samples, const char *format, const api_response *bo
             if (gzip_compress(body->body, body->len, levels[i], &z, &zlen) != 0)
                 return;
             best = fmin(best, cpu_now() - t0);
-            free(z);
+            bulk_free(z);
         }
         printf("%8zu %-5s %5d %11zu %11zu %7.2f %10.2f %9.1f %10.2f %8.2f %12zu\n", samples, format, levels[i],
                body->len, zlen, (double)body->len / (double)zlen, best * 1e3, (double)body->len / best / 1e6,

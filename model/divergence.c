@@ -1,6 +1,8 @@
 /* divergence.c - see divergence.h. */
 #include "divergence.h"
 
+#include "bulk.h"
+
 #include <errno.h>
 #include <math.h>
 #include <stdlib.h>
@@ -18,8 +20,8 @@ int divergence_compute(const sim_result *ref, const sim_result *other, divergenc
     MS_INVARIANT(t0 && t1); /* callers pass finished runs (data present) */
     if (!t0 || !t1 || t0[n - 1] != t1[n - 1])
         return -EINVAL;
-    out->position = malloc(n * sizeof *out->position);
-    out->heading = malloc(n * sizeof *out->heading);
+    out->position = bulk_alloc(n * sizeof *out->position);
+    out->heading = bulk_alloc(n * sizeof *out->heading);
     if (!out->position || !out->heading) {
         divergence_free(out);
         return -ENOMEM;
@@ -44,8 +46,8 @@ void divergence_free(divergence *d)
 {
     if (!d)
         return;
-    free(d->position);
-    free(d->heading);
+    bulk_free(d->position);
+    bulk_free(d->heading);
     d->position = d->heading = NULL;
     d->samples = 0;
 }

@@ -11,6 +11,8 @@
  */
 #include "simulate.h"
 
+#include "bulk.h"
+
 #include <errno.h>
 #include <float.h>
 #include <math.h>
@@ -222,7 +224,7 @@ void sim_result_free(sim_result *r)
 {
     if (!r)
         return;
-    free(r->data);
+    bulk_free(r->data);
     r->data = NULL;
 }
 
@@ -593,7 +595,7 @@ static void run_free(run_state *rs)
     integrator_free(rs->it);
     N_VDestroy(rs->y);
     SUNContext_Free(&rs->sunctx);
-    free(rs->ys);
+    bulk_free(rs->ys);
 }
 
 /* The result's buffers, the stored states, the context and the vector. */
@@ -604,8 +606,8 @@ static int run_alloc(run_state *rs, dyn_model model, sim_result *out, sim_error 
     out->robot = req->robot;
     out->samples = rs->N;
     out->series_count = sim_series_layout(req, model, out->series);
-    rs->ys = malloc(rs->N * (size_t)rs->n * sizeof *rs->ys);
-    out->data = malloc(sim_request_result_bytes(req, model));
+    rs->ys = bulk_alloc(rs->N * (size_t)rs->n * sizeof *rs->ys);
+    out->data = bulk_alloc(sim_request_result_bytes(req, model));
     if (!rs->ys || !out->data) {
         set_error(err, "out of memory for %zu samples", rs->N);
         return -ENOMEM;

@@ -206,7 +206,7 @@ typedef struct sim_result {
     size_t samples;
     int series_count;                    /* entries of `series` */
     sim_series series[SIM_SERIES_COUNT]; /* sim_series_layout */
-    double *data; /* series_count blocks of `samples` doubles, in `series` order */
+    double *data; /* series_count blocks of `samples` doubles, in `series` order (bulk.h) */
     sim_stats stats;
 } sim_result;
 

@@ -7,7 +7,7 @@
 #
 # Layers, lowest first.  A file may include its own folder's headers and
 # those of the layers below it, except that server/ sees model/ only
-# through api/ (MODEL_FOR_SERVER lists the two model headers it may use),
+# through api/ (MODEL_FOR_SERVER lists the model headers it may use),
 # and cli/ is a client of api/ as the server is.
 #
 # Quoted includes are resolved as the compiler does with our include paths:
@@ -19,7 +19,7 @@
 cmake_minimum_required(VERSION 3.18)
 set(LAYERS model api cli server/base server/sched server/jobs/redis/client server/jobs
     server/jobs/redis server/http server/endpoints server/main)
-set(MODEL_FOR_SERVER model/invariant.h model/build_info.h)
+set(MODEL_FOR_SERVER model/invariant.h model/build_info.h model/bulk.h)
 
 # The layer of a path relative to ROOT: its folder, if that is a layer; else "".
 function(layer_of path out)

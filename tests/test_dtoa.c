@@ -37,6 +37,7 @@
 #include <string.h>
 
 #include "check.h"
+#include "bulk.h"
 #include "dtoa.h"
 #include "handler.h"
 #include "outbuf.h"
@@ -461,7 +462,7 @@ static void fill_result(sim_result *r, const sim_request *req, dyn_model m, size
     r->robot = robot_params_default();
     r->samples = samples;
     r->series_count = sim_series_layout(req ? req : &torque_driven, m, r->series);
-    r->data = malloc((size_t)r->series_count * samples * sizeof(double));
+    r->data = bulk_alloc((size_t)r->series_count * samples * sizeof(double)); /* sim_result_free releases it */
     for (size_t i = 0; i < (size_t)r->series_count * samples; i++)
         r->data[i] = value;
 }
@@ -495,7 +496,7 @@ static void worst_case_fits(void)
             const int rc = api_encode(&req, runs, f ? API_CSV : API_JSON, &out);
             CHECK(rc == 0);
             CHECK(rc == 0 && out.len < api_response_bound(&req));
-            free(out.body);
+            bulk_free(out.body);
         }
         for (int m = 0; m < req.model_count; m++)
             sim_result_free(&runs[m]);
@@ -517,7 +518,7 @@ static void writers_use_the_formatter(void)
     outbuf_putc(&b, ']');
     char *s = outbuf_steal(&b, NULL);
     CHECK(s && strcmp(s, "[0.00010163652632523201,5e-324,-0,1e16,0.1,null]") == 0);
-    free(s);
+    bulk_free(s);
 
     /* CSV: row j holds v[j] in every one of the approximate model's columns */
     sim_result r;
@@ -535,7 +536,7 @@ static void writers_use_the_formatter(void)
         }
     const char *body = s ? strchr(s, '\n') : NULL; /* after the header row */
     CHECK(body && strcmp(body + 1, want) == 0);
-    free(s);
+    bulk_free(s);
     sim_result_free(&r);
 }
 

@@ -14,6 +14,7 @@
 #include <cjson/cJSON.h>
 
 #include "check.h"
+#include "bulk.h"
 #include "divergence.h"
 #include "sweep.h"
 
@@ -132,7 +133,7 @@ int main(void)
     CHECK(cJSON_GetArraySize(grid) == 5 && cJSON_GetArraySize(cJSON_GetArrayItem(grid, 4)) == 2);
     CHECK(cJSON_GetArrayItem(cJSON_GetArrayItem(grid, 4), 1)->valuedouble == s.grid[9]);
     cJSON_Delete(j);
-    free(json);
+    bulk_free(json);
     sweep_free(&s);
 
     /* coincidence: M1 = M4 = 0.1, M2 = M3 swept on both axes */

@@ -1,5 +1,6 @@
 /* compress.c - see compress.h. */
 #include "compress.h"
+#include "model/bulk.h"
 
 #include <ctype.h>
 #include <errno.h>
@@ -56,7 +57,7 @@ int gzip_compress(const void *in, size_t n, int level, char **out, size_t *out_l
         deflateEnd(&z);
         return -EIO;
     }
-    char *buf = malloc(cap);
+    char *buf = bulk_alloc(cap);
     if (!buf) {
         deflateEnd(&z);
         return -ENOMEM;

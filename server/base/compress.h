@@ -27,8 +27,8 @@
 int accepts_gzip(const char *accept_encoding);
 
 /*
- * Compresses n bytes into a malloc'd gzip stream (*out, *out_len; the
- * caller frees it).  The buffer is gzip_out_bound(n) bytes (*out_len of
+ * Compresses n bytes into a gzip stream in bulk memory (*out, *out_len;
+ * the caller releases it with bulk_free, model/bulk.h).  The buffer is gzip_out_bound(n) bytes (*out_len of
  * them used).  Returns 0, -ENOMEM, or -EIO for a zlib failure.
  */
 int gzip_compress(const void *in, size_t n, int level, char **out, size_t *out_len);

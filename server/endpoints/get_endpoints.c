@@ -9,6 +9,7 @@
 
 #include "api/catalog.h"
 #include "base/compress.h"
+#include "model/bulk.h"
 #include "openapi_doc.h"
 #include "http/replies.h"
 
@@ -34,7 +35,7 @@ enum MHD_Result serve_static(request_state *rs, const char *url)
     struct MHD_Response *r;
     if (status == 304 || gz) {
         close(f.fd);
-        r = gz ? MHD_create_response_from_buffer(gz_len, gz, MHD_RESPMEM_MUST_FREE)
+        r = gz ? MHD_create_response_from_buffer_with_free_callback(gz_len, gz, bulk_free)
                : MHD_create_response_from_buffer(0, (void *)"", MHD_RESPMEM_PERSISTENT);
     } else {
         r = MHD_create_response_from_fd((uint64_t)f.size, f.fd);
@@ -42,7 +43,7 @@ enum MHD_Result serve_static(request_state *rs, const char *url)
     if (!r) {
         if (status == 200 && !gz)
             close(f.fd);
-        free(gz);
+        bulk_free(gz);
         return MHD_NO;
     }
     reply_add_common_headers(s, r, f.content_type);

@@ -1,5 +1,6 @@
 /* replies.c - see replies.h. */
 #include "replies.h"
+#include "model/bulk.h"
 
 #include <stdlib.h>
 #include <string.h>
@@ -90,14 +91,14 @@ static ssize_t read_tracked(void *cls, uint64_t pos, char *buf, size_t max)
 static void free_tracked(void *cls)
 {
     tracked_body *t = cls;
-    free(t->data);
+    bulk_free(t->data);
     free(t);
 }
 
 static struct MHD_Response *create_response(request_state *rs, char *body, size_t len)
 {
     if (len < TRACKED_MIN || !rs->track || strcmp(rs->method, MHD_HTTP_METHOD_HEAD) == 0)
-        return MHD_create_response_from_buffer(len, body, MHD_RESPMEM_MUST_FREE);
+        return MHD_create_response_from_buffer_with_free_callback(len, body, bulk_free);
     tracked_body *t = malloc(sizeof *t);
     if (!t)
         return NULL;
@@ -115,7 +116,7 @@ enum MHD_Result send_owned(request_state *rs, int status, const char *type, char
 {
     struct MHD_Response *r = create_response(rs, body, len);
     if (!r) {
-        free(body);
+        bulk_free(body);
         return MHD_NO;
     }
     reply_add_common_headers(rs->srv, r, type);

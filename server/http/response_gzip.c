@@ -1,5 +1,6 @@
 /* response_gzip.c - see response_gzip.h. */
 #include "response_gzip.h"
+#include "model/bulk.h"
 
 #include <stdlib.h>
 
@@ -27,19 +28,19 @@ void response_gzip_apply(request_state *rs)
     char *z = NULL;
     size_t zlen = 0;
     if (gzip_compress(resp->body, n, GZIP_API_LEVEL, &z, &zlen) != 0 || zlen >= n) {
-        free(z);
+        bulk_free(z);
         budget_release(b, peak);
         return;
     }
-    /* zlib's state is gone; keep only the bytes used (glibc's realloc gives
-     * a large block's tail back to the system) */
+    /* zlib's state is gone; hold only the bytes used (the large block goes
+     * back to its cache, or to the system) */
     size_t held = gzip_out_bound(n);
-    char *shrunk = realloc(z, zlen);
+    char *shrunk = bulk_realloc(z, zlen, zlen);
     if (shrunk) {
         z = shrunk;
         held = zlen;
     }
-    free(resp->body);
+    bulk_free(resp->body);
     resp->body = z;
     resp->len = zlen;
     rs->gzipped = 1;

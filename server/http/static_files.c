@@ -4,6 +4,7 @@
 
 #include "base/compress.h"
 #include "base/lock_order.h"
+#include "model/bulk.h"
 
 #include <errno.h>
 #include <fcntl.h>
@@ -261,7 +262,7 @@ int static_gzip(const static_file *f, char **out, size_t *len)
     int rc = -ENOMEM;
     if (e) {
         e->used = ++gz_clock;
-        *out = malloc(e->len);
+        *out = bulk_alloc(e->len);
         if (*out) {
             memcpy(*out, e->data, e->len);
             *len = e->len;

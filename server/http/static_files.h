@@ -71,8 +71,8 @@ int static_not_modified(const static_file *f, const char *if_none_match, const c
 const char *static_cache_control(const static_file *f, int versioned);
 
 /*
- * The gzip'd content of f, as a malloc'd copy the caller frees (*out,
- * *len).  Reads f->fd from offset 0 when not cached.  Returns 0, -ENOMEM,
+ * The gzip'd content of f, as a copy in bulk memory the caller releases
+ * with bulk_free (*out, *len; model/bulk.h).  Reads f->fd from offset 0 when not cached.  Returns 0, -ENOMEM,
  * or -EIO.
  */
 int static_gzip(const static_file *f, char **out, size_t *len);

@@ -22,7 +22,8 @@
  *
  * Ownership: job_store_submit takes *s when it returns 0 (the caller's
  * struct is zeroed or freed); on failure *s is left to the caller.  Bodies
- * returned by job_store_result are malloc'd and the caller frees them.
+ * returned by job_store_result are bulk memory (model/bulk.h) and the
+ * caller releases them with bulk_free.
  * The store owns its implementation: job_store_destroy frees it (for the
  * memory store, the engine is owned by the server and outlives the store's
  * handle, so destroy does nothing there).

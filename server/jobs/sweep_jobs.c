@@ -17,6 +17,7 @@
 #include "base/thread_name.h"
 #include "base/compress.h"
 #include "job_id.h"
+#include "model/bulk.h"
 
 /* How long the dispatcher waits before retrying a pool whose queue was full. */
 #define RETRY_NS 5000000L
@@ -96,8 +97,8 @@ static void job_free(sweep_job *j)
     if (!j)
         return;
     sweep_free(&j->sw);
-    free(j->result);
-    free(j->result_gz);
+    bulk_free(j->result);
+    bulk_free(j->result_gz);
     free(j);
 }
 
@@ -306,11 +307,11 @@ static void gzip_if_worth(const char *body, size_t len, char **gz, size_t *gz_le
     if (!body || len < GZIP_MIN_BYTES || gzip_compress(body, len, GZIP_API_LEVEL, gz, gz_len) != 0)
         return;
     if (*gz_len >= len) {
-        free(*gz);
+        bulk_free(*gz);
         *gz = NULL;
         return;
     }
-    char *trimmed = realloc(*gz, *gz_len);
+    char *trimmed = bulk_realloc(*gz, *gz_len, *gz_len);
     if (trimmed)
         *gz = trimmed;
 }
@@ -604,7 +605,7 @@ int sweep_jobs_result(sweep_jobs *m, const char *id, sweep_job_info *info, int g
             const int gz = gzip_ok && j->result_gz;
             const size_t n = gz ? j->result_gz_len : j->result_len;
             rc = -ENOMEM;
-            *body = malloc(n);
+            *body = bulk_alloc(n);
             if (*body) {
                 memcpy(*body, gz ? j->result_gz : j->result, n);
                 *len = n;

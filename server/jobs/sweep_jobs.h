@@ -70,7 +70,7 @@ typedef struct sweep_jobs_config {
 
 /*
  * Called once per synchronous sweep, on the dispatcher thread, with the HTTP
- * status and a malloc'd JSON body (the grid, or an error; NULL if out of
+ * status and a JSON body in bulk memory (the grid, or an error; NULL if out of
  * memory) that the callee owns.  503 shutting_down when the server stops,
  * or 503 busy when it was refused before it started because it could not
  * finish by its deadline; retry_after_s is then the estimate (else 0).
@@ -101,7 +101,8 @@ int sweep_jobs_submit(sweep_jobs *m, sweep *s, const char *client, sweep_done_fn
 int sweep_jobs_info(sweep_jobs *m, const char *id, sweep_job_info *info);
 
 /*
- * A finished job's result: *body (malloc'd copy, the caller frees) is the
+ * A finished job's result: *body (a copy in bulk memory, the caller
+ * bulk_free()s it) is the
  * grid for SWEEP_DONE; with gzip_ok, its gzip stream when one was kept
  * (jobs whose grid is worth compressing), and then *gzipped = 1.
  * Returns 0; -EBUSY if not finished or not done (then *info says which);

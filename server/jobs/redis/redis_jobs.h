@@ -74,7 +74,7 @@
  * resolver's address, whose lock nests inside; `lock` is a leaf.
  *
  * Ownership: redis_jobs_submit copies what it needs; the caller keeps *s.
- * Results are malloc'd copies the caller frees.
+ * Results are copies in bulk memory (model/bulk.h) the caller bulk_free()s.
  *
  * Errors: -ENOTCONN when Redis cannot be reached (the caller answers 503
  * queue_unavailable); the connections come back by themselves.
