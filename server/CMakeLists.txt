@@ -48,7 +48,7 @@ target_link_libraries(mecanum_model_api_symbols INTERFACE $<LINK_ONLY:mecanum_ap
 
 mecanum_layer(mecanum_base SOURCES base/compress.c base/lock_order.c
               DEPS ZLIB::ZLIB)
-mecanum_layer(mecanum_pool SOURCES sched/pool.c sched/fair_queue.c sched/budget.c
+mecanum_layer(mecanum_pool SOURCES sched/pool.c sched/fair_queue.c sched/budget.c sched/warm_cache.c
               DEPS mecanum_base mecanum_model_api_symbols)
 mecanum_layer(mecanum_redis_client SOURCES jobs/redis/client/redis_url.c jobs/redis/client/redis_resolve.c
               jobs/redis/client/redis_conn.c
@@ -59,7 +59,7 @@ mecanum_layer(mecanum_redis_jobs SOURCES jobs/redis/redis_scripts.c jobs/redis/r
               jobs/redis/redis_dispatch.c jobs/redis/redis_reader.c jobs/redis/redis_writer.c jobs/redis/redis_watcher.c
               DEPS mecanum_jobs mecanum_redis_client)
 mecanum_layer(mecanum_http SOURCES http/client_addr.c http/conn_guard.c http/replies.c http/request_body.c
-              http/response_gzip.c http/static_files.c http/metrics.c http/config.c
+              http/response_gzip.c http/static_files.c http/metrics.c http/process_metrics.c http/config.c
               DEPS mecanum_redis_jobs PkgConfig::MHD mecanum_build_info)
 mecanum_layer(mecanum_endpoints SOURCES endpoints/routes.c endpoints/simulations.c endpoints/sweep_endpoints.c
               endpoints/get_endpoints.c endpoints/queue_status.c endpoints/submit.c ${OPENAPI_C}

@@ -20,6 +20,10 @@ add_executable(test_budget test_budget.c)
 target_link_libraries(test_budget PRIVATE mecanum_pool)
 target_include_directories(test_budget PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 add_test(NAME test_budget COMMAND test_budget)
+add_executable(test_warm_cache test_warm_cache.c)
+target_link_libraries(test_warm_cache PRIVATE mecanum_pool)
+target_include_directories(test_warm_cache PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+add_test(NAME test_warm_cache COMMAND test_warm_cache)
 add_executable(test_fair_queue test_fair_queue.c)
 target_link_libraries(test_fair_queue PRIVATE mecanum_pool)
 target_include_directories(test_fair_queue PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
@@ -199,3 +203,9 @@ add_test(NAME test_function_length COMMAND bash -c
 
 # The page's ES modules: no import cycle, no function over 80 lines.
 add_test(NAME test_js_modules COMMAND node ${CMAKE_CURRENT_SOURCE_DIR}/check_js_cycles.mjs --self-test ${CMAKE_SOURCE_DIR}/static)
+
+# Warm memory over HTTP: reuse, a reply lent to a stalled reader, the cap.
+add_executable(test_warm test_warm.c http_client.c)
+target_link_libraries(test_warm PRIVATE mecanum_api CURL::libcurl Threads::Threads)
+add_test(NAME test_warm COMMAND test_warm $<TARGET_FILE:mecanum-server>)
+set_tests_properties(test_warm PROPERTIES TIMEOUT 120)

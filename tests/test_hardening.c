@@ -46,6 +46,7 @@
 #include <curl/curl.h>
 
 #include "check.h"
+#include "sanitizer.h"
 #include "http_client.h"
 #include "http_expect.h"
 #include "request.h"
@@ -53,28 +54,9 @@
 
 static const char *binary;
 
-/* Under ASan the server's RSS holds shadow memory and a quarantine of freed
- * blocks, so RSS checks are only made in the plain build (scripts/test.sh). */
-#if defined(__SANITIZE_ADDRESS__)
-#define UNDER_ASAN 1
-#elif defined(__has_feature)
-#if __has_feature(address_sanitizer)
-#define UNDER_ASAN 1
-#endif
-#endif
-#ifndef UNDER_ASAN
-#define UNDER_ASAN 0
-#endif
-/* TSan's shadow memory inflates RSS the same way: no RSS checks under it. */
-#if defined(__SANITIZE_THREAD__)
-#undef UNDER_ASAN
-#define UNDER_ASAN 1
-#elif defined(__has_feature)
-#if __has_feature(thread_sanitizer)
-#undef UNDER_ASAN
-#define UNDER_ASAN 1
-#endif
-#endif
+/* Under a sanitizer the server's RSS holds shadow memory (and ASan's
+ * quarantine), so RSS checks are only made in the plain build. */
+#define UNDER_ASAN TEST_UNDER_SANITIZER
 #define VALID "{\"t_end\":1,\"samples\":11,\"torques\":{\"type\":\"constant\",\"values\":[0.05,0.25,-0.05,0.2]}}"
 
 static double now_s(void)

@@ -11,6 +11,7 @@
 #include "base/compress.h"
 #include "model/bulk.h"
 #include "openapi_doc.h"
+#include "http/process_metrics.h"
 #include "http/replies.h"
 
 static const char *header(request_state *rs, const char *name)
@@ -122,6 +123,10 @@ enum MHD_Result serve_get(request_state *rs, metrics_endpoint ep)
         metrics_write_sweeps(&b, active, kept);
         job_store_write_metrics(&s->jobs, &b);
         metrics_write_connections(&b, conn_guard_open(s->guard));
+        warm_cache_stats warm;
+        pool_warm_stats(s->workers, &warm);
+        metrics_write_warm_cache(&b, &warm);
+        process_metrics_write(&b);
         return send_buf(rs, 200, "text/plain; version=0.0.4; charset=utf-8", &b, NULL, NULL);
     }
     default:

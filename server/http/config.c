@@ -51,6 +51,7 @@ static const opt opts[] = {
     {"--job-deadline", "MECANUM_JOB_DEADLINE", "wall-clock limit of a sweep job, seconds", T_DOUBLE, OFF(job_deadline_s), 0, 0.001, 604800},
     {"--client-queue", "MECANUM_CLIENT_QUEUE", "requests one client (address) may have waiting", T_UINT, OFF(client_queue), 0, 1, 1 << 20},
     {"--client-sweeps", "MECANUM_CLIENT_SWEEPS", "sweeps one client (address) may have queued or running", T_UINT, OFF(client_sweeps), 0, 1, 10000},
+    {"--warm-cache", "MECANUM_WARM_CACHE", "bytes of big blocks each worker keeps mapped between requests (0: none; default: a quarter of the memory budget over the workers, at most 64 MiB)", T_SIZE, OFF(warm_cache), 0, 0, 1099511627776.0},
     {"--memory-budget", "MECANUM_MEMORY_BUDGET", "bytes all requests may hold at once (0: half of the cgroup or physical memory, 64 MiB..4 GiB)", T_SIZE, OFF(memory_budget), 0, 0, 1099511627776.0},
     {"--port-file", "MECANUM_PORT_FILE", "write the bound port to this file", T_STRING, OFF(port_file), sizeof(((server_config *)0)->port_file), 0, 0},
     {"--redis", "MECANUM_REDIS", "redis://[user:password@]host[:port][/db]: sweep jobs in Redis, shared by replicas (empty: in memory)", T_STRING, OFF(redis), sizeof(((server_config *)0)->redis), 0, 0},
@@ -95,6 +96,7 @@ static void defaults(server_config *c)
     c->api_gzip = 1; /* a class on one Wi-Fi: bytes cost more than CPU */
     c->cancel_on_hangup = 1; /* a cancelled map frees the workers at once */
     c->client_queue = 128; /* a class behind one NAT address, each pressing Run */
+    c->warm_cache = WARM_CACHE_AUTO;
     if (gethostname(c->served_by, sizeof c->served_by - 1) != 0)
         snprintf(c->served_by, sizeof c->served_by, "mecanum-server");
 }
@@ -213,6 +215,10 @@ int config_load(server_config *c, int argc, char **argv, FILE *out, FILE *err)
         c->queue = 1024 > 64 * c->workers ? 1024 : 64 * c->workers;
     if (c->memory_budget == 0)
         c->memory_budget = budget_default_bytes();
+    if (c->warm_cache == WARM_CACHE_AUTO) { /* idle caches stay well inside the budget */
+        const size_t share = c->memory_budget / 4 / c->workers;
+        c->warm_cache = share < WARM_CACHE_DEFAULT_MAX ? share : WARM_CACHE_DEFAULT_MAX;
+    }
     /* one comparison queues one job per model: it must fit */
     if (c->queue < API_MAX_MODELS)
         c->queue = API_MAX_MODELS;

@@ -14,6 +14,11 @@
 #include "client_addr.h"
 #include "jobs/redis/client/redis_url.h"
 
+/* warm_cache before config_load derives it: a quarter of the memory
+ * budget over the workers, at most WARM_CACHE_DEFAULT_MAX. */
+#define WARM_CACHE_AUTO ((size_t)-1)
+#define WARM_CACHE_DEFAULT_MAX ((size_t)64 << 20)
+
 typedef struct server_config {
     int port;               /* 0: ephemeral */
     char bind[64];          /* IPv4 address */
@@ -41,6 +46,7 @@ typedef struct server_config {
     unsigned client_sweeps; /* sweeps one client may have queued or running */
     size_t memory_budget;   /* bytes requests may hold at once (budget.h); 0 in
                                flags/env: budget_default_bytes() */
+    size_t warm_cache;      /* bytes each worker keeps warm (sched/warm_cache.h) */
     char redis[1024];       /* --redis URL as given; empty: jobs in memory */
     redis_url redis_url;    /* parsed from redis by config_load */
     double redis_claim_after_s; /* a replica's pending point idle this long is taken over */

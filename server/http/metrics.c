@@ -146,6 +146,30 @@ void metrics_write_sweeps(outbuf *b, unsigned long active, unsigned long kept)
                   active, kept);
 }
 
+void metrics_write_warm_cache(outbuf *b, const warm_cache_stats *w)
+{
+    outbuf_printf(b,
+                  "# HELP mecanum_warm_cache_cap_bytes Bytes the workers may keep warm between requests, all together.\n"
+                  "# TYPE mecanum_warm_cache_cap_bytes gauge\n"
+                  "mecanum_warm_cache_cap_bytes %zu\n"
+                  "# HELP mecanum_warm_cache_idle_bytes Bytes kept mapped for the next requests.\n"
+                  "# TYPE mecanum_warm_cache_idle_bytes gauge\n"
+                  "mecanum_warm_cache_idle_bytes %zu\n"
+                  "# HELP mecanum_warm_cache_lent_bytes Bytes of the caches' blocks held by requests or replies being sent.\n"
+                  "# TYPE mecanum_warm_cache_lent_bytes gauge\n"
+                  "mecanum_warm_cache_lent_bytes %zu\n"
+                  "# HELP mecanum_warm_cache_hits_total Big blocks served from warm memory.\n"
+                  "# TYPE mecanum_warm_cache_hits_total counter\n"
+                  "mecanum_warm_cache_hits_total %llu\n"
+                  "# HELP mecanum_warm_cache_misses_total Big blocks mapped fresh.\n"
+                  "# TYPE mecanum_warm_cache_misses_total counter\n"
+                  "mecanum_warm_cache_misses_total %llu\n"
+                  "# HELP mecanum_warm_cache_released_bytes_total Bytes given back to the OS (over the cap).\n"
+                  "# TYPE mecanum_warm_cache_released_bytes_total counter\n"
+                  "mecanum_warm_cache_released_bytes_total %llu\n",
+                  w->cap, w->idle_bytes, w->lent_bytes, w->hits, w->misses, w->released_bytes);
+}
+
 static const char *const conn_event_names[CONN_EVENT_COUNT] = {
     "per_address_limit", "header_timeout", "idle_timeout", "slow_upload", "slow_download", "evicted",
 };

@@ -9,6 +9,7 @@
 #define MECANUM_METRICS_H
 
 #include "api/outbuf.h"
+#include "sched/warm_cache.h"
 
 typedef enum metrics_endpoint {
     EP_SIMULATE, EP_COMPARE, EP_SWEEP, EP_JOBS, EP_MODELS, EP_PRESETS, EP_LIMITS, EP_OPENAPI,
@@ -40,6 +41,9 @@ void metrics_write_connections(outbuf *b, unsigned long open);
 
 /* Appends the sweep gauges: sweeps queued or running, job records kept. */
 void metrics_write_sweeps(outbuf *b, unsigned long active, unsigned long kept);
+
+/* The workers' warm caches (sched/warm_cache.h). */
+void metrics_write_warm_cache(outbuf *b, const warm_cache_stats *w);
 /* Appends the exposition; queue depth and busy workers are passed in. */
 void metrics_write(outbuf *b, unsigned long queued, unsigned long busy, unsigned long workers);
 

@@ -17,6 +17,7 @@
 #define SEND_FLOOR_S 1.0
 
 #include "base/clock.h"
+#include "http/process_metrics.h"
 #include "http/replies.h"
 #include "http/request_body.h"
 #include "model/invariant.h"
@@ -114,6 +115,7 @@ static int start_workers(server *s)
     }
     pool_attach_budget(s->workers, s->budget);
     pool_set_client_cap(s->workers, cfg->client_queue);
+    pool_set_warm_cache(s->workers, cfg->warm_cache);
     return 0;
 }
 
@@ -228,6 +230,7 @@ int server_start(const server_config *cfg, server **out)
         return -rc;
     }
     metrics_init();
+    process_metrics_init();
     s->has_root = static_root_open(&s->root, cfg->static_dir) == 0;
     if (!s->has_root)
         fprintf(stderr, "mecanum-server: static directory '%s' not found; the page is not served\n",

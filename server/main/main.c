@@ -26,11 +26,14 @@ int main(int argc, char **argv)
         return 0;
     if (rc != 0)
         return 2;
-    /* Trajectory buffers are large and short-lived: keep them mmapped, so a
-     * freed one goes back to the system. (glibc otherwise raises the mmap
-     * threshold after the first free and serves later ones from per-thread
-     * arenas that never shrink: RSS crept up ~20 MB per round of maximum
-     * requests in tests/test_hardening.c.) Setting it fixes the threshold. */
+    /* Big blocks of the workers' requests come from their warm caches
+     * (sched/warm_cache.h), with a stated cap.  What else is large (a
+     * kept job's result, copies made on MHD's thread) stays mmapped, so
+     * a freed one goes back to the system: glibc otherwise raises the
+     * mmap threshold after the first free and serves later ones from
+     * per-thread arenas that never shrink (RSS crept up ~20 MB per round
+     * of maximum requests in tests/test_hardening.c).  Setting it fixes
+     * the threshold. */
     mallopt(M_MMAP_THRESHOLD, 256 * 1024);
     /* Block the stop signals in every thread; main waits for them. */
     sigset_t set;

@@ -36,7 +36,7 @@ struct pool {
     pool_item *ready, *ready_tail; /* items of started batches */
     budget *budget;
     size_t client_cap;
-    size_t queued, busy, capacity, nthreads;
+    size_t queued, busy, capacity, nthreads, capacity_threads;
     int reserving; /* a worker is waiting on the budget */
     batch *starting; /* the batch it waits for (popped, not ready), or NULL */
     char starting_client[FQ_KEY_MAX + 1];
@@ -45,6 +45,8 @@ struct pool {
     double done_batches, done_cost, busy_s, busy_since;
     atomic_int stopping;
     pthread_t *threads;
+    warm_cache **caches;     /* one per worker (warm_cache.h) */
+    atomic_size_t started;   /* workers that took their cache */
 };
 
 /* Lock held: counts busy time for the drain rate. */
@@ -116,6 +118,9 @@ static void *worker_main(void *arg)
 {
     thread_name_set("mecanum-worker");
     pool *p = arg;
+    const size_t me = atomic_fetch_add(&p->started, 1);
+    MS_INVARIANT(me < p->capacity_threads);
+    bulk_set_source(warm_cache_source(p->caches[me])); /* this thread's big blocks stay warm */
     ms_mutex_lock(&p->lock);
     for (;;) {
         while (!p->ready && (fq_length(p->fq) == 0 || p->reserving) && !atomic_load(&p->stopping))
@@ -150,6 +155,29 @@ static void *worker_main(void *arg)
     return NULL;
 }
 
+/* One warm cache per worker, keeping nothing until pool_set_warm_cache.
+ * 0 or -ENOMEM (caches_destroy frees what was made). */
+static int caches_create(pool *p)
+{
+    p->caches = calloc(p->capacity_threads, sizeof *p->caches);
+    if (!p->caches)
+        return -ENOMEM;
+    for (size_t i = 0; i < p->capacity_threads; i++)
+        if (!(p->caches[i] = warm_cache_create(0)))
+            return -ENOMEM;
+    return 0;
+}
+
+/* After the workers are joined: a block still lent (a reply being sent)
+ * frees itself when it comes back (warm_cache.h). */
+static void caches_destroy(pool *p)
+{
+    for (size_t i = 0; p->caches && i < p->capacity_threads; i++)
+        warm_cache_destroy(p->caches[i]);
+    free(p->caches);
+    p->caches = NULL;
+}
+
 /* The pool's lock and condition variables: 0, or a pthread error with
  * none of them left initialised. */
 static int sync_init(pool *p)
@@ -178,8 +206,10 @@ int pool_create(size_t workers, size_t capacity, pool **out)
         return -ENOMEM;
     p->threads = calloc(workers, sizeof *p->threads);
     p->fq = fq_create((size_t)256 << 10); /* 256 KiB per turn: about one light request */
-    int rc = p->threads && p->fq ? sync_init(p) : ENOMEM;
+    p->capacity_threads = workers;
+    int rc = p->threads && p->fq && caches_create(p) == 0 ? sync_init(p) : ENOMEM;
     if (rc != 0) {
+        caches_destroy(p);
         fq_destroy(p->fq);
         free(p->threads);
         free(p);
@@ -357,6 +387,20 @@ void pool_destroy(pool *p)
     pthread_cond_destroy(&p->has_work);
     ms_mutex_destroy(&p->lock);
     fq_destroy(p->fq);
+    caches_destroy(p);
     free(p->threads);
     free(p);
+}
+
+void pool_set_warm_cache(pool *p, size_t cap_per_worker)
+{
+    for (size_t i = 0; i < p->capacity_threads; i++)
+        warm_cache_set_cap(p->caches[i], cap_per_worker);
+}
+
+void pool_warm_stats(pool *p, warm_cache_stats *st)
+{
+    *st = (warm_cache_stats){0};
+    for (size_t i = 0; i < p->capacity_threads; i++)
+        warm_cache_add_stats(p->caches[i], st);
 }

@@ -43,6 +43,7 @@
 #include <stddef.h>
 
 #include "budget.h"
+#include "warm_cache.h"
 
 #ifdef __cplusplus
 extern "C" {
@@ -128,6 +129,13 @@ void pool_shutdown(pool *p);
 int pool_wait_idle(pool *p, long timeout_ms);
 
 void pool_get_stats(pool *p, pool_stats *st);
+
+/* Each worker keeps up to cap_per_worker bytes of its big blocks warm
+ * between requests (warm_cache.h); 0, the default, keeps none.  Any time. */
+void pool_set_warm_cache(pool *p, size_t cap_per_worker);
+
+/* The workers' warm caches, summed. */
+void pool_warm_stats(pool *p, warm_cache_stats *st);
 
 /* Shuts down, runs what is queued, joins the threads, frees. Accepts NULL. */
 void pool_destroy(pool *p);
