@@ -32,6 +32,10 @@
  * out of this module.  The budget's lock is a leaf: pool -> budget never
  * happens with the pool's lock held.
  *
+ * Warm memory: each worker's big blocks (model/bulk.h) come from a warm
+ * cache of its own (warm_cache.h), created with the pool and installed as
+ * the worker thread's bulk source; pool_set_warm_cache sets their cap.
+ *
  * Ownership: the caller embeds a pool_item in its own structure, keeps it
  * alive until its `work` has returned, and frees it there or later (the
  * pool does not touch an item after calling work).  The pool allocates one
