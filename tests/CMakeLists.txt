@@ -44,7 +44,7 @@ set_tests_properties(test_server PROPERTIES TIMEOUT 300)
 add_test(NAME test_browser COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/browser/run.sh
          $<TARGET_FILE:mecanum-server> ${CMAKE_SOURCE_DIR}/static ${CMAKE_BINARY_DIR}/artifacts)
 # Skips (77) without chromium or node_modules; MECANUM_REQUIRE_BROWSER=1 (CI) fails instead.
-set_tests_properties(test_browser PROPERTIES TIMEOUT 600 SKIP_RETURN_CODE 77)
+set_tests_properties(test_browser PROPERTIES TIMEOUT 900 SKIP_RETURN_CODE 77) # a hang detector: on a loaded 2-core machine the suite took 600 s
 
 add_executable(test_hardening test_hardening.c http_client.c)
 target_link_libraries(test_hardening PRIVATE mecanum_api CURL::libcurl Threads::Threads m)
