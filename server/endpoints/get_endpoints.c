@@ -11,7 +11,7 @@
 #include "base/compress.h"
 #include "model/bulk.h"
 #include "openapi_doc.h"
-#include "http/process_metrics.h"
+#include "process_metrics.h"
 #include "http/replies.h"
 
 static const char *header(request_state *rs, const char *name)

@@ -17,7 +17,7 @@
 #define SEND_FLOOR_S 1.0
 
 #include "base/clock.h"
-#include "http/process_metrics.h"
+#include "endpoints/process_metrics.h"
 #include "http/replies.h"
 #include "http/request_body.h"
 #include "model/invariant.h"
