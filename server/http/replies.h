@@ -32,7 +32,7 @@ void reply_drop_deferred(request_state *rs);
 /* Content-Type, X-Served-By, nosniff and, when configured, CORS. */
 void reply_add_common_headers(const server *s, struct MHD_Response *r, const char *type);
 
-/* Queues `body` (len bytes, malloc'd; ownership passes here, also on
+/* Queues `body` (len bytes of bulk memory, model/bulk.h; ownership passes here, also on
  * failure) with `status` and one optional extra header. */
 enum MHD_Result send_owned(request_state *rs, int status, const char *type, char *body, size_t len,
                            const char *extra_name, const char *extra_value);
