@@ -10,6 +10,7 @@
 #include "../model/divergence.h"
 #include "handler.h"
 #include "json_parse.h"
+#include "sweep_error.h"
 
 static const char *const metric_names[SWEEP_METRIC_COUNT] = {
     "final_position", "max_position", "max_heading", "final_wheel_speed",
@@ -337,9 +338,14 @@ static int validate_axes(sweep *s, size_t len, api_error *err)
     return 0;
 }
 
+size_t sweep_slots(const sweep *s)
+{
+    return 2 * (size_t)(s->model_count - 1);
+}
+
 static int alloc_grid(sweep *s)
 {
-    const size_t cells = (size_t)(s->model_count - 1) * s->points;
+    const size_t cells = sweep_slots(s) * s->points;
     s->grid = malloc(cells * sizeof(double));
     if (!s->grid)
         return -ENOMEM;
@@ -410,6 +416,10 @@ static double metric_of(sweep_metric m, const sim_result *ref, const sim_result 
     }
 }
 
+static const sweep_quantity metric_quantity[SWEEP_METRIC_COUNT] = {
+    SWEEP_Q_FINAL_R, SWEEP_Q_MAX_R, SWEEP_Q_PSI, SWEEP_Q_FINAL_W,
+};
+
 int sweep_run_point(sweep *s, size_t k, api_error *err)
 {
     sim_result runs[DYN_MODEL_COUNT];
@@ -418,7 +428,6 @@ int sweep_run_point(sweep *s, size_t k, api_error *err)
     int rc = sweep_point_request(s, k, &req, err);
     if (rc == 0)
         rc = api_run_all(&req, runs, err);
-    api_request_free(&req);
     for (int i = 1; rc == 0 && i < s->model_count; i++) {
         divergence d;
         rc = divergence_compute(&runs[0], &runs[i], &d);
@@ -428,9 +437,31 @@ int sweep_run_point(sweep *s, size_t k, api_error *err)
             api_error_set(err, 500, "internal", NULL, "divergence failed");
         divergence_free(&d);
     }
+    double bars[DYN_MODEL_COUNT];
+    if (rc == 0)
+        rc = sweep_cell_errors(&req, runs, metric_quantity[s->metric], bars, err);
+    for (int i = 1; rc == 0 && i < s->model_count; i++)
+        s->grid[(size_t)(s->model_count - 2 + i) * s->points + k] = bars[i - 1];
+    api_request_free(&req);
     for (int i = 0; i < DYN_MODEL_COUNT; i++)
         sim_result_free(&runs[i]);
     return rc;
+}
+
+/* "name":{model: [[row]...], ...} of the slots from `first` on. */
+static void write_cells(outbuf *b, const sweep *s, const char *name, size_t first)
+{
+    outbuf_printf(b, "\"%s\":{", name);
+    for (int m = 1; m < s->model_count; m++) {
+        outbuf_printf(b, "%s\"%s\":[", m > 1 ? "," : "", dyn_model_name(s->models[m]));
+        for (size_t r = 0; r < s->n[0]; r++) {
+            outbuf_puts(b, r ? ",[" : "[");
+            outbuf_doubles(b, s->grid + (first + (size_t)(m - 1)) * s->points + r * s->n[1], s->n[1], ',', 0);
+            outbuf_putc(b, ']');
+        }
+        outbuf_putc(b, ']');
+    }
+    outbuf_putc(b, '}');
 }
 
 int sweep_write_json(outbuf *b, const sweep *s)
@@ -451,16 +482,10 @@ int sweep_write_json(outbuf *b, const sweep *s)
         outbuf_doubles(b, s->axis[i], s->n[i], ',', 0);
         outbuf_putc(b, ']');
     }
-    outbuf_puts(b, "],\"grid\":{");
-    for (int m = 1; m < s->model_count; m++) {
-        outbuf_printf(b, "%s\"%s\":[", m > 1 ? "," : "", dyn_model_name(s->models[m]));
-        for (size_t r = 0; r < s->n[0]; r++) {
-            outbuf_puts(b, r ? ",[" : "[");
-            outbuf_doubles(b, s->grid + (size_t)(m - 1) * s->points + r * s->n[1], s->n[1], ',', 0);
-            outbuf_putc(b, ']');
-        }
-        outbuf_putc(b, ']');
-    }
-    outbuf_puts(b, "}}");
+    outbuf_puts(b, "],");
+    write_cells(b, s, "grid", 0);
+    outbuf_putc(b, ',');
+    write_cells(b, s, "error", (size_t)(s->model_count - 1));
+    outbuf_putc(b, '}');
     return outbuf_failed(b) ? -ENOMEM : 0;
 }

@@ -56,7 +56,8 @@ typedef struct sweep {
     const atomic_int *cancel; /* if set by the caller, every point's runs stop on it */
     int model_count;         /* of the base: reference + others */
     dyn_model models[DYN_MODEL_COUNT];
-    double *grid;            /* (model_count - 1) x points, NaN until computed */
+    double *grid;            /* sweep_slots() x points, NaN until computed: the cells
+                                of each non-reference model, then their error bars */
 } sweep;
 
 /* Decodes and validates; at most max_points points.  The base is decoded
@@ -81,12 +82,18 @@ int sweep_decode_trusted(const char *body, size_t len, const api_limits *lim, si
  * *err filled, naming the point. */
 int sweep_point_request(const sweep *s, size_t k, api_request *out, api_error *err);
 
-/* Runs every model of point k and stores its metrics in the grid.  Returns 0
+/* Slots per point: 2 x (model_count - 1), each model's value, then each
+ * model's error bar (sweep_error.h). */
+size_t sweep_slots(const sweep *s);
+
+/* Runs every model of point k, then the cheaper second solves of
+ * sweep_error.h, and stores its metrics and their error bars in the grid.  Returns 0
  * or a negative errno with *err filled (as api_run_model: 422, 504, 409...). */
 int sweep_run_point(sweep *s, size_t k, api_error *err);
 
 /* {"reference", "metric", "parameters": [paths], "axes": [[...]...],
- *  "grid": {model: [[row]...]}} */
+ *  "grid": {model: [[row]...]}, "error": {model: [[row]...]}}
+ * error: each cell's solver error bar, in the metric's unit (sweep_error.h). */
 int sweep_write_json(outbuf *b, const sweep *s);
 
 const char *sweep_metric_name(sweep_metric m);

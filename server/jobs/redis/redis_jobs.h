@@ -9,11 +9,12 @@
  *               client, status (queued | done | failed | cancelled; a queued
  *               job with points done reads "running"), points, done, models,
  *               created, deadline, finished (Unix seconds), err_* (failed).
- *   cells:<id>  string of packed doubles in host byte order: the metric of
- *               model m at point k is the 8 bytes at 8*(k*models + m).
+ *   cells:<id>  string of packed doubles in host byte order: slot m of
+ *               point k (sweep_slots: the models' metrics, then their error
+ *               bars) is the 8 bytes at 8*(k*slots + m).
  *               SETRANGE writes a point's cells at once, so a point computed
- *               twice writes the same bytes twice.  8*points*models bytes
- *               per job (10000 points x 1 model: 80 kB).
+ *               twice writes the same bytes twice.  8*points*slots bytes
+ *               per job (10000 points x 1 model, 2 slots: 160 kB).
  *   seen:<id>   bitmap, bit k set when point k's cells are in: `done`
  *               counts each point once however often it was computed.
  *   points:<id> stream, one entry {j: id, k: point} per point, read by its

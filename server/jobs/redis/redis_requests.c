@@ -269,7 +269,8 @@ int redis_jobs_info(redis_jobs *r, const char *id, sweep_job_info *info)
 
 /* ---- result ---- */
 
-/* The grid from the packed cells, encoded as the in-memory job's result. */
+/* The grid from the packed cells (sweep_slots doubles per point: the
+ * values, then the error bars), encoded as the in-memory job's result. */
 static int encode_result(redis_jobs *r, const redisReply *spec, const redisReply *cells, char **body,
                          size_t *len)
 {
@@ -278,7 +279,7 @@ static int encode_result(redis_jobs *r, const redisReply *spec, const redisReply
     if (!redis_reply_is(spec, REDIS_REPLY_STRING) ||
         sweep_decode_trusted(spec->str, spec->len, &r->cfg.limits, r->cfg.max_points, &sw, &e) != 0)
         return -EIO;
-    const size_t models = (size_t)(sw.model_count - 1);
+    const size_t models = sweep_slots(&sw);
     int rc = -EIO;
     if (redis_reply_is(cells, REDIS_REPLY_STRING) && cells->len == 8 * models * sw.points) {
         for (size_t k = 0; k < sw.points; k++)

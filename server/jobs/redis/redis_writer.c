@@ -43,13 +43,13 @@ int redis_entry_ack(redis_jobs *r, const rjob *j, const char *entry)
 /* Per point of a batch: its keys and the strings of its arguments. */
 typedef struct cell_args {
     char hash[RK_KEY_MAX], cset[RK_KEY_MAX], seen[RK_KEY_MAX], off[24], k[24];
-    double cells[DYN_MODEL_COUNT];
+    double cells[2 * DYN_MODEL_COUNT]; /* sweep_slots: values, then error bars */
 } cell_args;
 
 static void cell_args_fill(cell_args *a, const rpoint *p, const char **keys, const char **argv, size_t *lens)
 {
     const sweep *s = &p->job->sw;
-    const size_t models = (size_t)(s->model_count - 1);
+    const size_t models = sweep_slots(s);
     for (size_t m = 0; m < models; m++)
         a->cells[m] = s->grid[m * s->points + p->k];
     redis_job_key(a->hash, "job", p->job->id);
