@@ -1,5 +1,5 @@
-// mecanum-sim explorer: what the solver resolves, one rule for the time
-// plots (results.js) and the divergence map (map.js).
+// mecanum-sim explorer: what the solver resolves in the time plots
+// (results.js).  The divergence map has its own, per-cell rule: map_noise.js.
 //
 // CVODE/ARKODE keep each step's local error under rtol * |y| + atol; over a
 // run's thousands of steps the global error of these smooth solutions stays
@@ -18,20 +18,4 @@ export const displacement = (s) => s.x.map((x, k) => Math.hypot(x - s.x[0], s.y[
 export function resolved(values, floor, offset = 0) {
   const zero = maxAbs(values.map((v) => v - offset)) <= floor;
   return { y: zero ? values.map(() => offset) : values, zero, floor };
-}
-
-// The floor of a map metric (api/sweep.h) for one pair of runs, the
-// reference's tolerances and the scale the time plots use for the same
-// quantity: the larger displacement of the two centres of mass for the
-// position gaps, the larger |psi| for the heading gap, the largest wheel
-// speed for the wheel-speed gap.
-export function metricFloor(metric, ref, other) {
-  const both = [ref.series, other.series];
-  const scale = {
-    final_position: () => Math.max(...both.map((s) => maxAbs(displacement(s)))),
-    max_position: () => Math.max(...both.map((s) => maxAbs(displacement(s)))),
-    max_heading: () => Math.max(...both.map((s) => maxAbs(s.psi))),
-    final_wheel_speed: () => Math.max(...both.flatMap((s) => [1, 2, 3, 4].map((i) => maxAbs(s[`w${i}`])))),
-  }[metric];
-  return noiseFloor(ref, scale());
 }

@@ -20,7 +20,7 @@ import { retryDelay } from './api.js';
 import { baseLayout, plotConfig } from './plot_config.js';
 import { download } from './download.js';
 import { apiVersion } from './provenance.js';
-import { metricFloor } from './accuracy.js';
+import { isZeroCell as zeroAt, cellBound, flatness, zeroBound, withBar, RESOLVE_FACTOR } from './map_noise.js';
 import { captionedPng, captionFromHeader } from './png_export.js';
 import { driveKind, driveMapParameters } from './drive.js';
 
@@ -70,11 +70,14 @@ function showView(name) {
   }
 }
 
+// Each list keeps a choice the user (or a map link) made; otherwise it
+// takes the scenario's first inputs (two wheel torques for a torque run),
+// also once the torque editor exists after the page opened.
 function refreshParameterLists() {
   const params = mapParameters($('torque-type').value);
   [0, 1].forEach((a) => {
     const sel = $(`map-path-${a}`);
-    const keep = sel.value;
+    const keep = sel.dataset.chosen === 'yes' ? sel.value : null;
     sel.textContent = '';
     for (const [path, label] of params) {
       const o = document.createElement('option');
@@ -158,31 +161,6 @@ function axisValues(p) {
   return v;
 }
 
-// What the solver resolves over the map (accuracy.js, the time plots' rule):
-// the sweep answers one number per cell, not the runs, so the corners of the
-// swept range are run as compares and the largest of their floors is the
-// map's.  The corners bound the scale where it grows toward an end of each
-// axis (torques, masses, t_end); a cell with a smaller scale is judged at a
-// floor up to that much too high.  null when no corner could be run.
-async function mapFloor(base, form, signal) {
-  const ends = form.params.map((p) => [p.from, p.to]);
-  const corners = ends.length > 1 ? ends[0].flatMap((x) => ends[1].map((y) => [x, y])) : ends[0].map((x) => [x]);
-  const floors = await Promise.all(corners.map(async (c) => {
-    const req = JSON.parse(JSON.stringify(base));
-    c.forEach((v, a) => setPointer(req, form.params[a].path, v));
-    try {
-      const resp = await postSweep(toJSON(req), signal, '/api/v1/compare');
-      if (!resp.ok) return null;
-      const r = await resp.json();
-      return metricFloor(form.metric, r.runs[r.reference], r.runs[form.model]);
-    } catch {
-      return null;
-    }
-  }));
-  const known = floors.filter((f) => Number.isFinite(f));
-  return known.length ? Math.max(...known) : null;
-}
-
 // The map form, with its fields' old marks cleared; null (and the problem
 // marked) when a range is not one or both axes sweep the same number.
 function readCheckedMapForm() {
@@ -244,7 +222,7 @@ function planChunks(form, n0, n1, sync) {
 // fails (failure: the API's error) or ctl aborts; grid: the rows answered.
 async function sweepChunks(plan, base, form, ctl) {
   const { chunks, rows } = plan;
-  const out = { grid: new Array(plan.n0), axis1: null, done: 0, failure: null };
+  const out = { grid: new Array(plan.n0), error: new Array(plan.n0), axis1: null, done: 0, failure: null };
   let next = 0;
   async function lane() {
     while (!out.failure && !ctl.signal.aborted && next < chunks.length) {
@@ -259,7 +237,11 @@ async function sweepChunks(plan, base, form, ctl) {
         return;
       }
       const g = data.grid[form.model];
-      for (let i = 0; i < chunks[c].length; i++) out.grid[c * rows + i] = g[i].map((v) => v);
+      const e = data.error[form.model];
+      for (let i = 0; i < chunks[c].length; i++) {
+        out.grid[c * rows + i] = g[i].map((v) => v);
+        out.error[c * rows + i] = e[i].map((v) => v);
+      }
       if (data.axes.length > 1) out.axis1 = data.axes[1];
       out.done++;
       setProgress(out.done, chunks.length);
@@ -307,7 +289,6 @@ async function runMap() {
   mapState.requests = 0;
   const t0 = performance.now();
   showMapRunning(plan, form);
-  const floorP = mapFloor(base, form, ctl.signal);
   let swept;
   try {
     swept = await sweepChunks(plan, base, form, ctl);
@@ -327,8 +308,8 @@ async function runMap() {
   }
   history.replaceState(null, '', `#map=${encodeScenario({ base, parameters: form.params, metric: form.metric, model: form.model })}`);
   const seconds = (performance.now() - t0) / 1000;
-  const floor = await floorP;
-  mapState.result = { base, form, axes: form.params.length > 1 ? [plan.xs, swept.axis1] : [plan.xs], grid: swept.grid, seconds, floor };
+  mapState.result = { base, form, axes: form.params.length > 1 ? [plan.xs, swept.axis1] : [plan.xs], grid: swept.grid,
+    error: swept.error, seconds, floor: zeroBound(swept.grid, swept.error), flat: flatness(swept.grid, swept.error) };
   drawMap(mapState.result);
   $('map-csv').disabled = false;
   $('map-link').disabled = false;
@@ -475,53 +456,84 @@ const METRIC_TEXT = {
   final_wheel_speed: 'largest wheel-speed gap at t_end',
 };
 
-// Cells below what the solver resolves are "zero to solver accuracy": a
-// neutral grey that no Viridis colour (purple, blue, green, yellow) is, kept
-// out of the colour scale (which then spans only resolved values), with a
-// legend entry and hover text that say so.
+// Cells within RESOLVE_FACTOR error bars of zero are "zero to solver
+// accuracy" (map_noise.js): a neutral grey that no Viridis colour (purple,
+// blue, green, yellow) is, kept out of the colour scale (which then spans
+// only resolved values), with a legend entry and hover text that say so,
+// each cell with its own bound.
 const ZERO_COLOUR = '#b4b4b4';
-const isZeroCell = (res, v) => res.floor !== null && res.floor !== undefined && Number.isFinite(v) && v <= res.floor;
-const zeroText = (res) => `zero to solver accuracy (below ${res.floor.toPrecision(2)} ${METRIC_UNIT[res.form.metric]})`;
+const FLAT_COLOUR = '#9ecae1';
+const barAt = (res, i, j) => res.error[i][j];
+const isZeroCell = (res, i, j) => zeroAt(res.grid[i][j], barAt(res, i, j));
+const unitOf = (res) => METRIC_UNIT[res.form.metric];
+const cellZeroText = (res, i, j) => `zero to solver accuracy (below ${cellBound(barAt(res, i, j)).toPrecision(2)} ${unitOf(res)})`;
+const zeroText = (res) => `zero to solver accuracy (below ${res.floor.toPrecision(2)} ${unitOf(res)})`;
+const cellText = (res, i, j) => (isZeroCell(res, i, j) ? cellZeroText(res, i, j)
+  : `${withBar(res.grid[i][j], cellBound(barAt(res, i, j)))} ${unitOf(res)}`);
+const flatText = (res, br = false) => `flat to solver accuracy:${br ? '<br>' : ' '}every cell is ${withBar((res.flat.lo + res.flat.hi) / 2, Math.max(res.flat.bar, (res.flat.hi - res.flat.lo) / 2))} ${unitOf(res)}`;
 
-// The grey cells' legend entry (a heatmap has none of its own).
-const zeroLegend = (res) => ({ type: 'scatter', mode: 'markers', x: [null], y: [null], name: zeroText(res), hoverinfo: 'skip',
-  marker: { symbol: 'square', size: 14, color: ZERO_COLOUR, line: { color: '#555', width: 1 } } });
+// A legend entry for cells drawn in one colour (a heatmap has none of its own).
+const squareLegend = (name, color) => ({ type: 'scatter', mode: 'markers', x: [null], y: [null], name, hoverinfo: 'skip',
+  marker: { symbol: 'square', size: 14, color, line: { color: '#555', width: 1 } } });
+
+// Flat to solver accuracy: one colour, no pattern, and the words.
+function flatHeatmap(res) {
+  const { axes } = res;
+  return [{ type: 'heatmap', meta: 'map-cells', x: axes[0], y: axes[1], z: axes[1].map(() => axes[0].map(() => 1)),
+    colorscale: [[0, FLAT_COLOUR], [1, FLAT_COLOUR]], showscale: false, name: flatText(res, mapState.narrow),
+    text: axes[1].map((_, j) => axes[0].map((_, i) => cellText(res, i, j))),
+    hovertemplate: 'x %{x:.4g}<br>y %{y:.4g}<br>%{text}<extra>click to compare</extra>' }, squareLegend(flatText(res, mapState.narrow), FLAT_COLOUR)];
+}
 
 function heatmapTraces(res, tr, unit) {
+  if (res.flat.flat) return flatHeatmap(res);
   const { axes, grid } = res;
-  const cell = (j, f) => grid.map((row) => f(row[j]));
-  const zero = (v) => isZeroCell(res, v);
-  const resolvedCells = grid.some((row) => row.some((v) => !zero(v)));
+  const cell = (j, f) => grid.map((row, i) => f(row[j], i));
+  const zero = (j) => (v, i) => isZeroCell(res, i, j);
+  const anyZero = axes[1].some((_, j) => grid.some((row, i) => isZeroCell(res, i, j)));
+  const resolvedCells = axes[1].some((_, j) => grid.some((row, i) => !isZeroCell(res, i, j)));
+  const text = axes[1].map((_, j) => cell(j, (v, i) => cellText(res, i, j)));
   const traces = [{
-    type: 'heatmap', meta: 'map-cells', x: axes[0], y: axes[1], z: axes[1].map((_, j) => cell(j, (v) => (zero(v) ? null : tr(v)))),
-    customdata: axes[1].map((_, j) => cell(j, (v) => v)), colorscale: 'Viridis', hoverongaps: false, showscale: resolvedCells,
+    type: 'heatmap', meta: 'map-cells', x: axes[0], y: axes[1], z: axes[1].map((_, j) => cell(j, (v, i) => (zero(j)(v, i) ? null : tr(v)))),
+    text, colorscale: 'Viridis', hoverongaps: false, showscale: resolvedCells, name: `${res.form.model} (colour: ${unit})`,
     colorbar: { title: { text: $('map-log').checked ? `log10 ${unit}` : unit } },
-    hovertemplate: 'x %{x:.4g}<br>y %{y:.4g}<br>%{customdata:.3g} ' + unit + '<extra>click to compare</extra>',
+    hovertemplate: 'x %{x:.4g}<br>y %{y:.4g}<br>%{text}<extra>click to compare</extra>',
   }];
-  if (grid.some((row) => row.some(zero))) {
-    traces.push({ type: 'heatmap', meta: 'map-cells', x: axes[0], y: axes[1], z: axes[1].map((_, j) => cell(j, (v) => (zero(v) ? 1 : null))),
-      colorscale: [[0, ZERO_COLOUR], [1, ZERO_COLOUR]], showscale: false, hoverongaps: false, name: zeroText(res),
-      hovertemplate: `x %{x:.4g}<br>y %{y:.4g}<br>${zeroText(res)}<extra>click to compare</extra>` });
-    traces.push(zeroLegend(res));
+  if (anyZero) {
+    traces.push({ type: 'heatmap', meta: 'map-cells', x: axes[0], y: axes[1], z: axes[1].map((_, j) => cell(j, (v, i) => (zero(j)(v, i) ? 1 : null))),
+      text, colorscale: [[0, ZERO_COLOUR], [1, ZERO_COLOUR]], showscale: false, hoverongaps: false, name: zeroText(res),
+      hovertemplate: 'x %{x:.4g}<br>y %{y:.4g}<br>%{text}<extra>click to compare</extra>' });
+    traces.push(squareLegend(zeroText(res), ZERO_COLOUR));
   }
   return traces;
 }
 
+// Where the line draws cell i: a zero cell at 0 on a linear axis, at its own
+// bound on a log axis (which has no 0); a flat map at its middle value.
+function lineY(res, i, log) {
+  if (res.flat.flat) return (res.flat.lo + res.flat.hi) / 2;
+  return isZeroCell(res, i, 0) ? (log ? cellBound(barAt(res, i, 0)) : 0) : res.grid[i][0];
+}
+
 // One parameter: the line, whose zero cells sit on a grey band up to the
-// floor (at 0 on a linear axis, at the floor on a log axis, which has no 0)
-// as grey marks, named and hovered as zero.
+// largest bound as grey marks, named and hovered as zero; a flat map is a
+// straight line in a band of its bars, named flat.
 function lineTraces(res, layout, log, unit) {
-  const { form, axes, grid } = res;
-  const y = grid.map((row) => row[0]);
-  const zero = y.map((v) => isZeroCell(res, v));
-  const at = log ? res.floor : 0;
-  const traces = [{ type: 'scatter', mode: 'lines+markers', meta: 'map-cells', name: form.model, x: axes[0],
-    y: y.map((v, i) => (zero[i] ? at : v)), line: { color: COLOR[form.model] },
+  const { form, axes } = res;
+  const zero = axes[0].map((_, i) => !res.flat.flat && isZeroCell(res, i, 0));
+  const traces = [{ type: 'scatter', mode: 'lines+markers', meta: 'map-cells', name: res.flat.flat ? flatText(res, mapState.narrow) : form.model, x: axes[0],
+    y: axes[0].map((_, i) => lineY(res, i, log)), line: { color: COLOR[form.model] },
     marker: { color: zero.map((z) => (z ? ZERO_COLOUR : COLOR[form.model])), size: zero.map((z) => (z ? 10 : 6)),
       symbol: zero.map((z) => (z ? 'square' : 'circle')), line: { color: zero.map((z) => (z ? '#555' : COLOR[form.model])), width: 1 } },
-    hovertemplate: zero.map((z) => (z ? `%{x:.4g}: ${zeroText(res)}` : `%{x:.4g}: %{y:.3g} ${unit}`) + '<extra>click to compare</extra>') }];
+    hovertemplate: axes[0].map((_, i) => `%{x:.4g}: ${cellText(res, i, 0)}<extra>click to compare</extra>`) }];
+  if (res.flat.flat) {
+    const mid = lineY(res, 0, log), half = Math.max(res.flat.bar, (res.flat.hi - res.flat.lo) / 2);
+    layout.yaxis.range = log ? [Math.log10(mid) - 1, Math.log10(mid) + 1] : [mid - 10 * half, mid + 10 * half];
+    layout.yaxis.tickformat = '.3g';
+    return traces;
+  }
   if (!zero.some(Boolean)) return traces;
-  traces.push(zeroLegend(res));
+  traces.push(squareLegend(zeroText(res), ZERO_COLOUR));
   layout.shapes = [{ type: 'rect', xref: 'paper', x0: 0, x1: 1, yref: 'y', y0: log ? res.floor / 100 : 0, y1: res.floor,
     fillcolor: ZERO_COLOUR, opacity: 0.35, line: { width: 0 }, layer: 'below' }];
   if (log && zero.every(Boolean)) layout.yaxis.range = [Math.log10(res.floor) - 2, Math.log10(res.floor) + 1];
@@ -534,12 +546,14 @@ function drawMap(res) {
   const unit = METRIC_UNIT[form.metric];
   // on a phone the one-line title runs off the plot: two lines there
   const narrow = $('plot-map').clientWidth > 0 && $('plot-map').clientWidth < 560;
+  mapState.narrow = narrow; // long legend entries break there too
   const title = `${form.model} vs exact:${narrow ? '<br>' : ' '}${METRIC_TEXT[form.metric]} (${unit})`;
   const tr = (v) => (log ? Math.log10(Math.max(v, 1e-16)) : v);
   const { traces: lines, notes } = coincidenceTraces(res);
   mapState.lines = lines.map((l) => ({ name: l.name, x: l.x, y: l.y }));
   const layout = baseLayout(title, labelOf(form.params[0].path), axes.length > 1 ? labelOf(form.params[1].path) : `${unit}${log ? ' (log)' : ''}`);
   layout.legend = { orientation: 'h', y: -0.18, yanchor: 'top' };
+  layout.showlegend = true; // a key on every map, also with one entry (Plotly hides a lone one)
   if (narrow) { // Plotly anchors a title's first line: lift it by the second's height
     layout.title.pad = { b: 8 + 19 };
     layout.margin.t += 19;
@@ -555,7 +569,8 @@ function drawMap(res) {
     data = [...lineTraces(res, layout, log, unit), ...lines];
     layout.yaxis2 = { overlaying: 'y', range: [0, 1], visible: false };
   }
-  if (res.floor === null || res.floor === undefined) notes.push('What the solver resolves could not be worked out (the corner runs failed): no cell is marked as zero.');
+  if (res.flat.flat) notes.unshift(`This map is ${flatText(res)} (the largest cell-to-cell difference, ${(res.flat.hi - res.flat.lo).toPrecision(2)} ${unit}, is within the cells' error bars): no pattern is drawn.`);
+  notes.push(`A cell is coloured only where its value exceeds ${RESOLVE_FACTOR}x its own solver error bar (a second, looser solve of each run).`);
   // its PNG says what the map is: its CSV's header, under the same file name
   const config = Object.assign({}, plotConfig, { modeBarButtonsToAdd: [captionedPng(async () => [await apiVersion(), ...captionFromHeader(mapCsvHeader(res).join('\n'))])],
     toImageButtonOptions: Object.assign({}, plotConfig.toImageButtonOptions, { filename: mapFileName(res) }) });
@@ -580,11 +595,11 @@ const mapFileName = (r) => `mecanum-map-${r.form.model}-${r.form.metric}-${r.for
 
 function mapCsv(res) {
   const { form, axes, grid } = res;
-  const head = [...form.params.map((p) => p.path), `${form.model}_${form.metric}`];
+  const head = [...form.params.map((p) => p.path), `${form.model}_${form.metric}`, `${form.model}_${form.metric}_error`];
   const lines = [...mapCsvHeader(res), head.join(',')];
   axes[0].forEach((x, i) => {
-    if (axes.length > 1) axes[1].forEach((y, j) => lines.push(`${x},${y},${grid[i][j]}`));
-    else lines.push(`${x},${grid[i][0]}`);
+    if (axes.length > 1) axes[1].forEach((y, j) => lines.push(`${x},${y},${grid[i][j]},${res.error[i][j]}`));
+    else lines.push(`${x},${grid[i][0]},${res.error[i][0]}`);
   });
   return `${lines.join('\n')}\n`;
 }
@@ -622,6 +637,7 @@ export async function mapFromUrl() {
   showView('map');
   (spec.parameters || []).slice(0, 2).forEach((p, a) => {
     $(`map-path-${a}`).value = p.path;
+    $(`map-path-${a}`).dataset.chosen = 'yes';
     $(`map-from-${a}`).value = p.from;
     $(`map-to-${a}`).value = p.to;
     $(`map-steps-${a}`).value = p.steps;
@@ -659,12 +675,10 @@ function initMapKeyboard() {
 
 function markCell(res) {
   const [i, j] = mapState.cell;
-  const v = res.grid[i][res.axes.length > 1 ? j : 0];
-  const lineY = isZeroCell(res, v) ? ($('map-log').checked ? res.floor : 0) : v; // where lineTraces drew it
-  const x = res.axes[0][i], y = res.axes.length > 1 ? res.axes[1][j] : lineY;
+  const x = res.axes[0][i], y = res.axes.length > 1 ? res.axes[1][j] : lineY(res, i, $('map-log').checked);
   Plotly.relayout('plot-map', { shapes: [{ type: 'rect', xref: 'x', yref: 'y', x0: x, x1: x, y0: y, y1: y,
     line: { color: '#ffb300', width: 12 } }] });
-  const value = isZeroCell(res, v) ? zeroText(res) : `${v.toPrecision(3)} ${METRIC_UNIT[res.form.metric]}`;
+  const value = cellText(res, i, res.axes.length > 1 ? j : 0);
   mapStatus(`Cell x = ${+x.toPrecision(6)}${res.axes.length > 1 ? `, y = ${+y.toPrecision(6)}` : ''}: ${value}. Enter opens it.`);
 }
 
@@ -703,6 +717,7 @@ export function initMap(options) {
     }
   });
   $('map-log').addEventListener('change', () => { if (mapState.result) drawMap(mapState.result); });
+  [0, 1].forEach((a) => $(`map-path-${a}`).addEventListener('change', (e) => { e.target.dataset.chosen = 'yes'; }));
   watchSweptScenario();
   refreshParameterLists();
 }

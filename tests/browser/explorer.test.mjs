@@ -386,7 +386,7 @@ test('the divergence map runs in parallel parts, draws the coincidence line, and
   assert.match(csvAll[0], /^# mecanum-sim divergence map: approximate against exact/);
   assert.ok(csvAll.some((l) => l.startsWith('# base: {')), 'the base scenario is in the file');
   const csv = csvAll.filter((l) => !l.startsWith('#'));
-  assert.equal(csv[0], '/torques/values/1,/torques/values/2,approximate_final_position');
+  assert.equal(csv[0], '/torques/values/1,/torques/values/2,approximate_final_position,approximate_final_position_error');
   assert.equal(csv.length, 1 + 81);
   assert.equal(Number(csv[1 + 6 * 9 + 2].split(',')[2]), m.grid[6][2], 'cell (6, 2) in the CSV');
 

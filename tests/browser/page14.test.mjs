@@ -64,8 +64,9 @@ test('map cells below solver accuracy are grey "zero to solver accuracy", outsid
     const r = window.mecanumApp.map.result, gd = document.getElementById('plot-map');
     return { floor: r.floor, grid: r.grid, axes: r.axes, traces: gd.data.map((t) => ({ type: t.type, name: t.name, z: t.z, colorscale: t.colorscale })) };
   });
-  // the floor is the time plots' rule on the corner runs: 1000 (rtol * scale + atol), scale metres
-  assert.ok(Number.isFinite(m.floor) && m.floor > 1e-8 && m.floor < 1e-3, `floor ${m.floor} m`);
+  // the floor is the largest bound of the grey cells: 3x their own error bars (issue 24), far
+  // below the 1000 (rtol * scale + atol) of the corner rule it replaced
+  assert.ok(Number.isFinite(m.floor) && m.floor > 0 && m.floor < 1e-6, `floor ${m.floor} m`);
   for (let i = 0; i < 9; i++)
     for (let j = 0; j < 9; j++)
       if (i === j) assert.ok(m.grid[i][j] <= m.floor, `diagonal (${i}) ${m.grid[i][j]} is noise`);
@@ -102,7 +103,7 @@ test('map cells below solver accuracy are grey "zero to solver accuracy", outsid
   await page.keyboard.press('ArrowUp');
   assert.match(await page.textContent('#map-status'), /^Cell x = -0\.075, y = -0\.075: zero to solver accuracy \(below [0-9.e+-]+ m\)\. Enter opens it\.$/);
   await page.keyboard.press('ArrowUp');
-  assert.match(await page.textContent('#map-status'), /y = -0\.05: [0-9.]+(e[-+]\d+)? m\. Enter opens it\.$/);
+  assert.match(await page.textContent('#map-status'), /y = -0\.05: [0-9.]+(e[-+]\d+)? ± [0-9.]+(e[-+]\d+)? m\. Enter opens it\.$/);
   // a click on a grey cell still opens it in the comparison
   await page.keyboard.press('ArrowDown');
   await page.keyboard.press('Enter');

@@ -1,0 +1,148 @@
+// Issue 24, item 1: a divergence map shows a difference only where the
+// solver resolves it.  Each cell carries an error bar from the server
+// (api/sweep_error.h); a cell is coloured only above 3x its bar, and a map
+// whose cells all agree within their bars says "flat to solver accuracy"
+// and draws no pattern.  The bars are checked against the same cells run
+// at rtol 1e-12, atol 1e-14, verner87 (an independent reference), not
+// against numbers from the page.  Set-up from harness.mjs.
+import { test } from 'node:test';
+import assert from 'node:assert/strict';
+import { join } from 'node:path';
+import { openPage, waitDone, ARTIFACTS, port } from './harness.mjs';
+
+const mapDone = (page) => page.waitForFunction(() => /^Done/.test(document.getElementById('map-status').textContent), null, { timeout: 120000 });
+const mapResult = (page) => page.evaluate(() => {
+  const r = window.mecanumApp.map.result, gd = document.getElementById('plot-map');
+  return { base: r.base, form: r.form, axes: r.axes, grid: r.grid, error: r.error, flat: r.flat,
+    traces: gd.data.map((t) => ({ type: t.type, name: t.name, z: t.z, y: t.y, colorscale: t.colorscale, showscale: t.showscale })),
+    note: document.getElementById('map-note').textContent };
+});
+
+async function setAxis(page, a, path, from, to, steps) {
+  await page.selectOption(`#map-path-${a}`, path);
+  await page.fill(`#map-from-${a}`, String(from));
+  await page.fill(`#map-to-${a}`, String(to));
+  await page.fill(`#map-steps-${a}`, String(steps));
+}
+
+async function tightMetric(base, pointer, metric, model) {
+  const req = JSON.parse(JSON.stringify(base));
+  for (const [path, v] of pointer) {
+    const keys = path.slice(1).split('/');
+    let o = req;
+    for (const k of keys.slice(0, -1)) o = o[k] ??= {};
+    o[keys[keys.length - 1]] = v;
+  }
+  req.solver = { rtol: 1e-12, atol: 1e-14, method: 'verner87' };
+  const r = await (await fetch(`http://127.0.0.1:${port}/api/v1/compare`, { method: 'POST', headers: { 'Content-Type': 'application/json' }, body: JSON.stringify(req) })).json();
+  const a = r.runs.exact.series, b = r.runs[model].series, n = a.t.length;
+  const ks = metric.startsWith('max') ? [...Array(n).keys()] : [n - 1];
+  const at = (k) => ({
+    final_position: Math.hypot(a.x[k] - b.x[k], a.y[k] - b.y[k]), max_position: Math.hypot(a.x[k] - b.x[k], a.y[k] - b.y[k]),
+    max_heading: Math.abs(a.psi[k] - b.psi[k]), final_wheel_speed: Math.max(...[1, 2, 3, 4].map((i) => Math.abs(a[`w${i}`][k] - b[`w${i}`][k]))),
+  }[metric]);
+  return Math.max(...ks.map(at));
+}
+
+test('the default map sweeps two wheel torques and colours only resolved cells', async () => {
+  const { page, context, problems } = await openPage();
+  await waitDone(page);
+  await page.click('#tab-map');
+  assert.equal(await page.inputValue('#map-path-0'), '/torques/values/1');
+  assert.equal(await page.inputValue('#map-path-1'), '/torques/values/2');
+  await page.fill('#map-steps-0', '7');
+  await page.fill('#map-steps-1', '7');
+  await page.click('#map-run');
+  await mapDone(page);
+  const m = await mapResult(page);
+  assert.equal(m.flat.flat, false, 'Figure 4 over M2 x M3 is a real map');
+  const cells = m.traces.find((t) => t.type === 'heatmap' && t.colorscale === 'Viridis');
+  assert.ok(cells && cells.showscale, 'a colour key');
+  m.grid.forEach((row, i) => row.forEach((v, j) => {
+    assert.ok(m.error[i][j] >= 0 && Number.isFinite(m.error[i][j]), `bar (${i}, ${j})`);
+    assert.equal(cells.z[j][i] === null, v <= 3 * m.error[i][j], `cell (${i}, ${j}) = ${v} ± ${m.error[i][j]}`);
+  }));
+  assert.match(m.note, /coloured only where its value exceeds 3x its own solver error bar/);
+  assert.deepEqual(problems, []);
+  await context.close();
+});
+
+test('a map over the start pose (the old default) says "flat to solver accuracy" and draws no pattern', async () => {
+  const { page, context, problems } = await openPage();
+  await waitDone(page);
+  await page.click('#tab-map');
+  await setAxis(page, 0, '/initial/y', -0.1, 0.1, 7);
+  await setAxis(page, 1, '/initial/psi', -0.1, 0.1, 7);
+  await page.click('#map-run');
+  await mapDone(page);
+  let m = await mapResult(page);
+  // the reference: shifting or rotating the start cannot change the gap
+  const tight = await tightMetric(m.base, [], m.form.metric, m.form.model);
+  m.grid.flat().forEach((v, k) => assert.ok(Math.abs(v - tight) <= 3 * m.error.flat()[k], `cell ${k}: ${v} vs tight ${tight}`));
+  assert.equal(m.flat.flat, true);
+  assert.match(m.note, /^This map is flat to solver accuracy: every cell is [0-9.]+ ± [0-9.e-]+ m/);
+  assert.ok(!m.traces.some((t) => t.colorscale === 'Viridis'), 'no colour scale: no pattern');
+  const flat = m.traces.find((t) => t.type === 'heatmap');
+  assert.ok(flat.z.flat().every((z) => z === flat.z[0][0]), 'one colour');
+  const legend = await page.$$eval('#plot-map .legendtext', (ts) => ts.map((t) => t.textContent));
+  assert.ok(legend.some((t) => /^flat to solver accuracy/.test(t)), `a key: ${legend.join(' | ')}`);
+  for (const [w, h] of [[390, 844], [1280, 720]]) {
+    await page.setViewportSize({ width: w, height: h });
+    await page.evaluate(() => Plotly.Plots.resize('plot-map'));
+    await page.click('#map-log'); // redrawn at this width, as a page opened there draws it
+    await page.click('#map-log');
+    await page.locator('#plot-map').scrollIntoViewIfNeeded();
+    await page.locator('#map-view').screenshot({ path: join(ARTIFACTS, `map-flat-${w}.png`) });
+  }
+  // one parameter: a straight line, named flat, no 11-digit ticks
+  await page.click('#map-use-1');
+  await page.click('#map-run');
+  await mapDone(page);
+  m = await mapResult(page);
+  assert.equal(m.flat.flat, true);
+  assert.ok(m.traces[0].y.every((y) => y === m.traces[0].y[0]), 'a flat line');
+  assert.match(m.traces[0].name, /^flat to solver accuracy/);
+  const ticks = await page.$$eval('#plot-map .ytick text', (ts) => ts.map((t) => t.textContent));
+  assert.ok(ticks.every((t) => t.replace(/^[-0.]+/, '').replace(/[^0-9]/g, '').length <= 3), `ticks: ${ticks.join(' ')}`);
+  await page.setViewportSize({ width: 1280, height: 720 });
+  await page.locator('#map-view').screenshot({ path: join(ARTIFACTS, 'map-flat-line-1280.png') });
+  assert.deepEqual(problems, []);
+  await context.close();
+});
+
+test('motor-arc over v x omega: converged 1e-4 rad heading gaps are coloured, each bar covers the tight run', async () => {
+  const { page, context, problems } = await openPage();
+  await waitDone(page);
+  await page.click('#presets button[data-preset="motor-arc"]');
+  await waitDone(page);
+  await page.click('#tab-map');
+  await setAxis(page, 0, '/drive/command/twist/values/0', 0.2, 3, 8);
+  await setAxis(page, 1, '/drive/command/twist/values/2', 0.2, 3, 8);
+  await page.selectOption('#map-metric', 'max_heading');
+  await page.selectOption('#map-model', 'approximate');
+  await page.click('#map-run');
+  await mapDone(page);
+  const m = await mapResult(page);
+  const cells = m.traces.find((t) => t.colorscale === 'Viridis');
+  let coloured = 0, worst = 0, greyMax = 0;
+  for (const [i, x] of m.axes[0].entries())
+    for (const [j, y] of m.axes[1].entries()) {
+      const tight = await tightMetric(m.base, [['/drive/command/twist/values/0', x], ['/drive/command/twist/values/2', y]], 'max_heading', 'approximate');
+      const v = m.grid[i][j], bound = 3 * m.error[i][j];
+      assert.ok(Math.abs(v - tight) <= bound, `(${x}, ${y}): ${v} vs tight ${tight}, bound ${bound}`);
+      if (tight > bound) assert.notEqual(cells.z[j][i], null, `(${x}, ${y}): ${tight} > ${bound} must be coloured`);
+      if (cells.z[j][i] !== null) coloured++;
+      else greyMax = Math.max(greyMax, tight);
+      if (Math.abs(v - tight) > 0) worst = Math.max(worst, bound / Math.abs(v - tight));
+    }
+  // the issue's converged cell (v 1.4, omega 1.8: 1.18642e-4 rad tight) is coloured; grey cells
+  // are those whose gap is within their own bound (checked above), all of them below 1e-4 rad
+  assert.notEqual(cells.z[4][3], null, 'v 1.4, omega 1.8 coloured');
+  assert.ok(greyMax < 1e-4, `a grey cell's tight value is ${greyMax} rad`);
+  console.log(`motor-arc map: ${coloured} of 64 coloured, grey cells' tight values below ${greyMax.toPrecision(2)} rad; bound / true error at most ${worst.toPrecision(3)}`);
+  await page.locator('#plot-map').scrollIntoViewIfNeeded();
+  await page.locator('#plot-map').screenshot({ path: join(ARTIFACTS, 'map-motor-arc-heading-1280.png') });
+  assert.deepEqual(problems, []);
+  await context.close();
+});
+
