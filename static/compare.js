@@ -11,6 +11,7 @@ import { clearFieldErrors, showFieldError } from './field_errors.js';
 import { humanField, humanMessage } from './field_names.js';
 import { setStatus } from './status.js';
 import { showResults } from './results.js';
+import { runErrors } from './run_errors.js';
 import { showPrintScenario } from './print.js';
 
 // Plots that no longer show the form's scenario say so.
@@ -75,6 +76,8 @@ export async function runScenario() {
     const result = data.runs ? data : { reference: data.model, runs: { [data.model]: data }, divergence: {} };
     // the run the plots show, for their exports: app.request is the form's
     // latest, which a failed run leaves next to the old plots
+    // the solver's error in the gaps, from a second, looser solve (run_errors.js)
+    result.errors = await runErrors(req, result);
     app.response = result; app.shownRequest = req; app.shownLink = location.href; app.shownPresetId = app.presetId;
     showResults(result);
     showPrintScenario(req, result);

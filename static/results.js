@@ -5,6 +5,7 @@ import { $ } from './dom.js';
 import { app } from './state.js';
 import { MODELS, COLOR, LABEL, WHEEL_DASH } from './models.js';
 import { maxAbs, noiseFloor, displacement, resolved } from './accuracy.js';
+import { gapBound } from './run_errors.js';
 import { baseLayout, plotConfig, line } from './plot_config.js';
 import { exportName } from './provenance.js';
 import { showDrivePlots, commandedPathTrace, slipMarkers, showSlipNote, showDriveNotes } from './drive.js';
@@ -95,11 +96,15 @@ function divergenceTraces(result, { disp }) {
   const traces = Object.entries(result.divergence).flatMap(([m, d]) => {
     const scale = Math.max(disp[ref], disp[m]);
     const psiScale = Math.max(maxAbs(runs[ref].series.psi), maxAbs(runs[m].series.psi));
-    gap[m] = { position: resolved(d.position, noiseFloor(runs[ref], scale)), heading: resolved(d.heading, noiseFloor(runs[ref], psiScale)) };
+    // the second solve's estimate when there is one (run_errors.js), else the tolerance rule
+    const bound = (q, s) => (result.errors ? gapBound(result.errors, ref, m, q) : noiseFloor(runs[ref], s));
+    gap[m] = { position: resolved(d.position, bound('r', scale)), heading: resolved(d.heading, bound('psi', psiScale)) };
+    // distance on the upper axis, heading (dash-dot) on its own lower one: no shared zero
     return [
       lineResolved(`${LABEL[m]} |Δr|`, m, runs[m].series.t, gap[m].position),
-      lineResolved(`${LABEL[m]} Δψ`, m, runs[m].series.t, gap[m].heading, { yaxis: 'y2', line: { color: COLOR[m], dash: 'dot', width: 2 } })];
+      lineResolved(`${LABEL[m]} Δψ`, m, runs[m].series.t, gap[m].heading, { yaxis: 'y2', line: { color: COLOR[m], dash: 'dashdot', width: 2 } })];
   });
+  app.gapBounds = Object.fromEntries(Object.entries(gap).map(([m, g]) => [m, { position: g.position.floor, heading: g.heading.floor }])); // for the tests
   return { traces, gap };
 }
 
@@ -117,7 +122,10 @@ function resultLayouts(result, names, { still }, tr) {
     pathLayout.title.text += ': stays put (to solver accuracy)';
   }
   const div = baseLayout(`Divergence from ${LABEL[ref]}`, 't (s)', '|Δr| (m)');
-  div.yaxis2 = { title: { text: 'Δψ (rad)' }, overlaying: 'y', side: 'right', automargin: true };
+  // two stacked axes, |Δr| above and Δψ below, each with its own zero
+  div.yaxis.domain = [0.55, 1];
+  div.yaxis2 = { title: { text: 'Δψ (rad)' }, domain: [0, 0.45], anchor: 'x', side: 'right', automargin: true }; // titles on both sides: no overlap
+  div.xaxis.anchor = 'y2';
   markUnresolved(div, tr.divergence);
   if (!tr.divergence.length) div.annotations = [{ text: 'Choose two or more models to compare', showarrow: false, xref: 'paper', yref: 'paper', x: 0.5, y: 0.5 }];
   const forces = baseLayout('Roller-axis forces (exact)', 't (s)', 'F (N)');

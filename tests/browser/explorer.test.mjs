@@ -281,7 +281,7 @@ test('a busy server (503) is retried politely and said so', async () => {
   await page.click('#run');
   await page.waitForFunction(() => /busy.*retrying/.test(document.getElementById('status').textContent));
   await waitDone(page);
-  assert.equal(refused, 2);
+  assert.equal(refused, 3); // the refused one, its retry, and the error estimate's second solve (run_errors.js)
   // the delays: never before Retry-After, spread at random (no lockstep), growing without it
   const d = await page.evaluate(() => {
     const f = window.mecanumApp.retryDelay;

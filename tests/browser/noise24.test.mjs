@@ -146,3 +146,51 @@ test('motor-arc over v x omega: converged 1e-4 rad heading gaps are coloured, ea
   await context.close();
 });
 
+// The bounds the summary states: [model, quantity, bound] for each "zero to solver accuracy (below X unit)".
+const statedBounds = (page) => page.$$eval('#summary li', (lis) => lis.flatMap((li) => {
+  const text = li.textContent, out = [];
+  for (const m of text.matchAll(/(ends|largest|heading difference) zero to solver accuracy \(below ([0-9.e+-]+) (m|rad)\)/g))
+    out.push([text.split(':')[0], m[1], Number(m[2])]);
+  return out;
+}));
+
+test('"zero to solver accuracy" in the comparison states the real error bound, checked against tight runs', async () => {
+  const { page, context, problems } = await openPage();
+  await waitDone(page);
+  for (const id of ['figure4', 'figure7', 'motor-arc']) {
+    await page.click(`#presets button[data-preset="${id}"]`);
+    await waitDone(page);
+    const shown = await page.evaluate(() => ({ req: window.mecanumApp.shownRequest, div: window.mecanumApp.response.divergence, errors: window.mecanumApp.response.errors }));
+    assert.ok(shown.errors, `${id}: the error estimate ran`);
+    const tight = JSON.parse(JSON.stringify(shown.req));
+    tight.solver = { rtol: 1e-12, atol: 1e-14, method: 'verner87' };
+    const t = await (await fetch(`http://127.0.0.1:${port}/api/v1/compare`, { method: 'POST', headers: { 'Content-Type': 'application/json' }, body: JSON.stringify(tight) })).json();
+    for (const [m, d] of Object.entries(shown.div)) {
+      for (const [key, q] of [['max_position', 'position'], ['max_heading', 'heading']]) {
+        const err = Math.abs(d[key] - t.divergence[m][key]);
+        // the stated bound: its zero rule's, whether or not the gap fell below it
+        const bound = await page.evaluate(([mm, qq]) => window.mecanumApp.gapBounds[mm][qq], [m, q]);
+        assert.ok(bound >= err, `${id} ${m} ${key}: bound ${bound} below the true error ${err}`);
+        assert.ok(bound < 1e-5 * Math.max(1, Math.abs(d[key])) + 1e-6, `${id} ${m} ${key}: bound ${bound} is no tolerance rule`);
+        // a gap the tight run resolves beyond the bound is never called zero
+        if (Math.abs(t.divergence[m][key]) > bound)
+          assert.ok(!(await statedBounds(page)).some(([who, what]) => who.includes(m === 'approximate' ? 'approximate' : 'non-holonomic') && (q === 'heading') === (what === 'heading difference')),
+            `${id} ${m} ${key}: ${t.divergence[m][key]} called zero`);
+      }
+    }
+    // distance and heading on separate axes, each with its own zero
+    const axes = await page.evaluate(() => { const l = document.getElementById('plot-divergence').layout; return { y: l.yaxis.domain, y2: l.yaxis2.domain, over: l.yaxis2.overlaying }; });
+    assert.equal(axes.over, undefined, `${id}: heading not overlaid on distance`);
+    assert.ok(axes.y2[1] < axes.y[0], `${id}: stacked ${JSON.stringify(axes)}`);
+    if (id === 'figure7') {
+      for (const w of [390, 1280]) {
+        await page.setViewportSize({ width: w, height: 900 });
+        await page.locator('#plot-divergence').scrollIntoViewIfNeeded();
+        await page.locator('#plot-divergence').screenshot({ path: join(ARTIFACTS, `divergence-figure7-${w}.png`) });
+      }
+      await page.locator('#summary').screenshot({ path: join(ARTIFACTS, 'summary-figure7-1280.png') });
+    }
+  }
+  assert.deepEqual(problems, []);
+  await context.close();
+});
