@@ -45,8 +45,9 @@ export async function openScenarioLink() {
   let req;
   try {
     req = decodeScenario(m[1]);
-  } catch (e) {
-    linkNote(`This link is broken: its scenario could not be read (${e.message}). Check that it was copied whole.`);
+  } catch {
+    // the decoder's own words (JSON positions, inflate errors) mean nothing to a student
+    linkNote('This link is broken: part of it is missing or changed, so its scenario cannot be read. Copy the whole link again, or ask for it again.');
     return true;
   }
   const unknown = unknownLinkFields(req);

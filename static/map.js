@@ -628,8 +628,8 @@ export async function mapFromUrl() {
   let spec;
   try {
     spec = decodeScenario(m[1]);
-  } catch (e) {
-    mapStatus(`The link's map could not be read: ${e.message}`, 'error');
+  } catch {
+    mapStatus('This map link is broken: part of it is missing or changed, so its map cannot be read. Copy the whole link again, or ask for it again.', 'error');
     showView('map');
     return true;
   }

@@ -194,3 +194,14 @@ test('"zero to solver accuracy" in the comparison states the real error bound, c
   assert.deepEqual(problems, []);
   await context.close();
 });
+
+test('a broken link says so in plain words, without the decoder\'s internals', async () => {
+  for (const [hash, where] of [['#scenario=eyJ0X2VuZCI6', '#link-note'], ['#map=eyJiYXNlIjp7InRfZW5k', '#map-status']]) {
+    const { page, context } = await openPage(`/${hash}`);
+    await page.waitForFunction((sel) => /broken/.test(document.querySelector(sel).textContent), where);
+    const text = await page.textContent(where);
+    assert.match(text, /link is broken: part of it is missing or changed/, text);
+    assert.doesNotMatch(text, /JSON|token|position|Unexpected|inflate|undefined|\(/, text);
+    await context.close();
+  }
+});
