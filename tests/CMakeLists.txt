@@ -210,3 +210,9 @@ add_executable(test_warm test_warm.c http_client.c)
 target_link_libraries(test_warm PRIVATE mecanum_api CURL::libcurl Threads::Threads)
 add_test(NAME test_warm COMMAND test_warm $<TARGET_FILE:mecanum-server>)
 set_tests_properties(test_warm PROPERTIES TIMEOUT 120)
+
+# Strict framing and foreign request ids over raw sockets (issue 23, defect 14).
+add_executable(test_strict_http test_strict_http.c http_client.c)
+target_link_libraries(test_strict_http PRIVATE mecanum_api CURL::libcurl)
+add_test(NAME test_strict_http COMMAND test_strict_http $<TARGET_FILE:mecanum-server>)
+set_tests_properties(test_strict_http PROPERTIES TIMEOUT 120)

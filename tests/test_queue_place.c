@@ -7,7 +7,8 @@
  * charged one quantum, one per turn), so the places are a1 0, b1 1, a2 2,
  * where the order of arrival would put a2 at 1 and b1 at 2.  An id is
  * found only among the asking client's requests; answered and unknown ids
- * are "not waiting"; malformed ids get 400 naming the header or parameter.
+ * are "not waiting"; malformed ids get 400 naming the parameter (a POST's
+ * malformed X-Request-Id is ignored).
  * Every wait is on /metrics or on a reply, never a sleep.
  */
 #include <pthread.h>
@@ -117,7 +118,7 @@ int main(int argc, char **argv)
     /* another client's id, or one never sent: not waiting (for this asker) */
     CHECK(ask(s.port, "10.0.0.1", "b1", &waiting, &ahead, &wait_s) == 200 && waiting == 0 && ahead == -1);
     CHECK(ask(s.port, "10.0.0.1", "zz", &waiting, &ahead, &wait_s) == 200 && waiting == 0);
-    /* malformed ids: 400 naming the parameter, and the header on a POST */
+    /* malformed ids: 400 naming the parameter; a POST's is ignored */
     CHECK(ask(s.port, "10.0.0.1", "a%20b", &waiting, &ahead, &wait_s) == 400);
     char long_id[80];
     memset(long_id, 'x', 65);
@@ -127,7 +128,7 @@ int main(int argc, char **argv)
         http_reply r;
         const char *h[] = {"Content-Type: application/json", "X-Request-Id: no/slash", NULL};
         CHECK(http_request(s.port, "POST", "/api/v1/simulate", LIGHT, h, &r) == 0);
-        CHECK(r.status == 400 && strstr(r.body, "\"field\":\"X-Request-Id\"") != NULL);
+        CHECK(r.status == 200); /* an id not of our form is ignored (tests/test_strict_http.c) */
         http_reply_free(&r);
         CHECK(http_request(s.port, "GET", "/api/v1/queue?id=a%2Fb", NULL, NULL, &r) == 0);
         CHECK(r.status == 400 && strstr(r.body, "\"field\":\"id\"") != NULL);

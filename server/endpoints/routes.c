@@ -11,6 +11,7 @@
 #include "http/replies.h"
 #include "http/request_body.h"
 #include "http/response_gzip.h"
+#include "http/strict_http.h"
 #include "simulations.h"
 #include "sweep_endpoints.h"
 
@@ -100,7 +101,11 @@ static int check_framing(request_state *rs, enum MHD_Result *ret)
     else if (f.differing)
         problem = "the request has Content-Length headers that differ";
     else if (f.transfer_encodings > 1 || (f.transfer_encodings && strcasecmp(f.transfer_encoding, "chunked") != 0)) {
-        problem = "the only transfer coding accepted is a single \"chunked\"";
+        /* 0.9.75 compares the value as is: "chunked " is not chunked to it,
+         * and it would read that body until the connection closes */
+        problem = strncasecmp(f.transfer_encoding, "chunked", 7) == 0 && f.transfer_encodings == 1
+                      ? "send Transfer-Encoding: chunked with nothing after it; the HTTP library reads anything else as another coding"
+                      : "the only transfer coding accepted is a single \"chunked\"";
         status = 501;
     }
     if (!problem)
@@ -108,6 +113,25 @@ static int check_framing(request_state *rs, enum MHD_Result *ret)
     rs->must_close = 1;
     rs->ep = EP_OTHER;
     *ret = send_error(rs, status, status == 501 ? "not_implemented" : "bad_request", problem, NULL, NULL);
+    return 0;
+}
+
+/* A head libmicrohttpd parsed leniently (strict_http.h): 400 naming the
+ * header, then close.  Returns 1 when the request may go on; 0 when the
+ * error was queued (*ret: MHD's answer to that). */
+static int check_strict(request_state *rs, const char *method, const char *url, const char *version,
+                        enum MHD_Result *ret)
+{
+    strict_http_problem p;
+    if (strict_http_check(rs->conn, method, url, version, &p))
+        return 1;
+    char field[96];
+    snprintf(field, sizeof field, "%.*s", (int)(p.field_len < 95 ? p.field_len : 95), p.field);
+    api_error e;
+    api_error_set(&e, 400, "bad_request", field, "%s", p.message);
+    rs->must_close = 1;
+    rs->ep = EP_OTHER;
+    *ret = send_api_error(rs, &e);
     return 0;
 }
 
@@ -220,7 +244,6 @@ enum MHD_Result on_request(void *cls, struct MHD_Connection *conn, const char *u
                            const char *method, const char *version, const char *upload_data,
                            size_t *upload_size, void **con_cls)
 {
-    (void)version;
     request_state *rs = *con_cls;
     if (!rs) {
         rs = request_state_new(cls, conn, url, method);
@@ -233,7 +256,8 @@ enum MHD_Result on_request(void *cls, struct MHD_Connection *conn, const char *u
          * one refused below, and the cap applies before its framing. */
         const int over_cap = conn_track_request_begun(rs->track);
         enum MHD_Result ret = MHD_YES;
-        if (!refuse_over_cap(rs, over_cap, &ret) && check_framing(rs, &ret))
+        if (!refuse_over_cap(rs, over_cap, &ret) && check_strict(rs, method, url, version, &ret) &&
+            check_framing(rs, &ret))
             ret = route_request(rs, url, method);
         rs->in_first_call = 0;
         return ret;

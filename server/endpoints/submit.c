@@ -26,7 +26,7 @@ int submit_and_suspend(request_state *rs, pool_item **items, size_t n)
     server *s = rs->srv;
     const char *id = MHD_lookup_connection_value(rs->conn, MHD_HEADER_KIND, "X-Request-Id");
     if (id && !queue_id_valid(id))
-        return -EBADMSG;
+        id = NULL; /* not of our form (a proxy's, say): the request has no id */
     if (s->cfg.limits.deadline_s > 0 && rs->deadline == 0)
         rs->deadline = rs->t0 + s->cfg.limits.deadline_s;
     const double wait = pool_estimate_wait(s->workers, rs->client.text);
@@ -58,12 +58,6 @@ unsigned retry_after_s(const request_state *rs)
 
 enum MHD_Result refuse_full(request_state *rs, int rc)
 {
-    if (rc == -EBADMSG) {
-        api_error e;
-        api_error_set(&e, 400, "invalid_value", "X-Request-Id",
-                      "the X-Request-Id header must be 1 to %d characters of A-Z, a-z, 0-9, _ and -", QUEUE_ID_MAX);
-        return send_api_error(rs, &e);
-    }
     metrics_count_rejected();
     char retry[16], msg[160];
     snprintf(retry, sizeof retry, "%u", rc == -EPIPE ? 5 : retry_after_s(rs));

@@ -32,9 +32,11 @@ typedef struct request_work {
  * rs->cost bytes for rs->client in the pool's fair queue, and suspends rs's
  * connection.  rs->deadline (t0 + --deadline) covers the wait and every
  * model: a request whose expected wait before it starts
- * (pool_estimate_wait) already passes it is refused here.  Returns 0, or with nothing queued and the
- * connection not suspended: -EBADMSG (a malformed X-Request-Id header,
- * see queue_status.h; refuse_full answers 400), -ETIME (cannot start in time), the pool's
+ * (pool_estimate_wait) already passes it is refused here.  The request's
+ * id is its X-Request-Id header if that is of the form of queue_status.h;
+ * any other value is ignored (the request has no id), never refused.
+ * Returns 0, or with nothing queued and the connection not suspended:
+ * -ETIME (cannot start in time), the pool's
  * -EAGAIN (full), -EDQUOT (the client's cap), -E2BIG (can never fit the
  * budget), -EPIPE (shut down), -ENOMEM.
  */
@@ -48,8 +50,7 @@ unsigned retry_after_s(const request_state *rs);
  * the gate (see above).  rs must not be touched after. */
 void complete_async(request_state *rs);
 
-/* On MHD's thread: the 503 for a refused submit_and_suspend (rc); the 400
- * for -EBADMSG. */
+/* On MHD's thread: the 503 for a refused submit_and_suspend (rc). */
 enum MHD_Result refuse_full(request_state *rs, int rc);
 
 #endif

@@ -28,6 +28,8 @@ struct conn_track {
     int fd;
     client_addr peer;
     int over_cap;        /* MHD's thread only */
+    size_t target_len;   /* the raw request target (strict_http.h), MHD's thread only */
+    int target_nul, target_set;
     atomic_int phase;
     atomic_llong phase_us; /* when the phase began, clock_mono_s in microseconds */
     atomic_ullong progress; /* bytes received in PH_RECEIVING, position in PH_SENDING */
@@ -341,6 +343,25 @@ int conn_track_request_begun(conn_track *t)
         return 0;
     set_phase(t, PH_RECEIVING);
     return t->over_cap;
+}
+
+void conn_track_set_target(conn_track *t, size_t raw_len, int encoded_nul)
+{
+    if (!t)
+        return;
+    t->target_len = raw_len;
+    t->target_nul = encoded_nul;
+    t->target_set = 1;
+}
+
+int conn_track_target(conn_track *t, size_t *raw_len, int *encoded_nul)
+{
+    if (!t || !t->target_set)
+        return 0;
+    t->target_set = 0;
+    *raw_len = t->target_len;
+    *encoded_nul = t->target_nul;
+    return 1;
 }
 
 void conn_track_received(conn_track *t, size_t n)

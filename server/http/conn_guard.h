@@ -82,6 +82,11 @@ size_t conn_guard_open(conn_guard *g);
 conn_track *conn_track_of(struct MHD_Connection *c);
 /* Headers are in.  Returns 1 if the connection is over the per-address cap. */
 int conn_track_request_begun(conn_track *t);
+/* The raw request target of the request line being read (strict_http.h):
+ * kept from MHD's URI log callback until conn_track_target takes it, which
+ * returns 0 if none was kept (or t is NULL). */
+void conn_track_set_target(conn_track *t, size_t raw_len, int encoded_nul);
+int conn_track_target(conn_track *t, size_t *raw_len, int *encoded_nul);
 /* Body bytes received (stored or discarded). */
 void conn_track_received(conn_track *t, size_t n);
 /* The body is in; the request waits for its work (no rate rule).  While it

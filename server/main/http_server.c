@@ -23,6 +23,7 @@
 #include "model/invariant.h"
 #include "endpoints/routes.h"
 #include "http/server_state.h"
+#include "http/strict_http.h"
 #include "endpoints/simulations.h"
 #include "jobs/redis/redis_jobs.h"
 
@@ -190,6 +191,7 @@ static int start_daemon(server *s)
         MHD_OPTION_CONNECTION_TIMEOUT, (unsigned)cfg->connection_timeout_s,
         MHD_OPTION_CONNECTION_LIMIT, (unsigned)cfg->max_connections,
         MHD_OPTION_NOTIFY_CONNECTION, conn_guard_notify, s->guard,
+        MHD_OPTION_URI_LOG_CALLBACK, strict_http_uri_log, NULL,
         MHD_OPTION_NOTIFY_COMPLETED, on_completed, s, MHD_OPTION_END);
     if (!s->daemon) {
         fprintf(stderr, "mecanum-server: cannot listen on %s:%d\n", cfg->bind, cfg->port);
