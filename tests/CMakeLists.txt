@@ -216,3 +216,9 @@ add_executable(test_strict_http test_strict_http.c http_client.c)
 target_link_libraries(test_strict_http PRIVATE mecanum_api CURL::libcurl)
 add_test(NAME test_strict_http COMMAND test_strict_http $<TARGET_FILE:mecanum-server>)
 set_tests_properties(test_strict_http PROPERTIES TIMEOUT 120)
+
+# Deadlines from arrival and the queue's expected wait over HTTP (issue 23, defects 5 and 7).
+add_executable(test_estimates test_estimates.c http_client.c)
+target_link_libraries(test_estimates PRIVATE mecanum_api CURL::libcurl Threads::Threads m)
+add_test(NAME test_estimates COMMAND test_estimates $<TARGET_FILE:mecanum-server>)
+set_tests_properties(test_estimates PROPERTIES TIMEOUT 120)

@@ -512,7 +512,7 @@ static int submit_refusal(sweep_jobs *m, int async, const char *client)
     return 0;
 }
 
-int sweep_jobs_submit(sweep_jobs *m, sweep *s, const char *client, sweep_done_fn done, void *ctx,
+int sweep_jobs_submit(sweep_jobs *m, sweep *s, const char *client, double arrived, sweep_done_fn done, void *ctx,
                       const atomic_int *abandon, char *id)
 {
     sweep_job *j = calloc(1, sizeof *j);
@@ -528,7 +528,7 @@ int sweep_jobs_submit(sweep_jobs *m, sweep *s, const char *client, sweep_done_fn
         return -EIO;
     }
     j->points = s->points;
-    j->created = clock_mono_s();
+    j->created = arrived > 0 ? arrived : clock_mono_s(); /* the deadline counts from here */
     ms_mutex_lock(&m->lock);
     int rc = submit_refusal(m, is_async(j), j->client);
     if (rc == 0) {
@@ -683,7 +683,7 @@ void sweep_jobs_destroy(sweep_jobs *m)
 /* The memory store of job_store.h: asynchronous jobs in this engine. */
 static int store_submit(void *impl, sweep *s, const char *client, char *id)
 {
-    return sweep_jobs_submit(impl, s, client, NULL, NULL, NULL, id);
+    return sweep_jobs_submit(impl, s, client, 0, NULL, NULL, NULL, id);
 }
 static int store_info(void *impl, const char *id, sweep_job_info *info)
 {

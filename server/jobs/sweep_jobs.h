@@ -84,7 +84,9 @@ int sweep_jobs_create(pool *workers, const sweep_jobs_config *cfg, sweep_jobs **
 
 /*
  * Takes *s (decoded, not yet run) from `client` (the fairness key, as for
- * the pool).  With done == NULL the sweep is an asynchronous job and its id
+ * the pool) whose request arrived at `arrived` (clock_mono_s; 0: now): its
+ * deadline counts from there, so a decode that waited in the queue does
+ * not restart it.  With done == NULL the sweep is an asynchronous job and its id
  * is written to id (SWEEP_JOB_ID_LEN + 1 bytes); otherwise done(ctx, ...)
  * will be called exactly once; a synchronous sweep whose *abandon (NULL:
  * none) becomes 1 before it finishes is cancelled within a second (its
@@ -94,7 +96,7 @@ int sweep_jobs_create(pool *workers, const sweep_jobs_config *cfg, sweep_jobs **
  * max_kept jobs are kept and none of them has finished; -EPIPE after
  * sweep_jobs_stop; -ENOMEM.  On failure *s is left to the caller.
  */
-int sweep_jobs_submit(sweep_jobs *m, sweep *s, const char *client, sweep_done_fn done, void *ctx,
+int sweep_jobs_submit(sweep_jobs *m, sweep *s, const char *client, double arrived, sweep_done_fn done, void *ctx,
                       const atomic_int *abandon, char *id);
 
 /* Fills *info.  Returns 0 or -ENOENT (unknown or expired id). */

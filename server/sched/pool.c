@@ -43,6 +43,11 @@ struct pool {
     unsigned long long completed, rejected;
     /* drain rate: decayed sums of finished batches, their cost, busy seconds */
     double done_batches, done_cost, busy_s, busy_since;
+    /* running work: when each worker's item started (0: idle), and the
+     * decayed sums of finished items and their seconds on a worker */
+    double *started_at;
+    size_t next_slot;
+    double done_items, done_item_s;
     atomic_int stopping;
     pthread_t *threads;
     warm_cache **caches;     /* one per worker (warm_cache.h) */
@@ -59,13 +64,20 @@ static void account_busy(pool *p, double now)
         p->busy_s /= 2;
         p->done_batches /= 2;
         p->done_cost /= 2;
+        p->done_items /= 2;
+        p->done_item_s /= 2;
     }
 }
 
-/* Lock held: the item returned; finishes its batch's accounting. */
-static void item_returned(pool *p, batch *b)
+/* Lock held: the item worker `slot` ran returned; finishes its batch's
+ * accounting. */
+static void item_returned(pool *p, batch *b, size_t slot)
 {
-    account_busy(p, clock_mono_s());
+    const double now = clock_mono_s();
+    account_busy(p, now);
+    p->done_items += 1;
+    p->done_item_s += now - p->started_at[slot];
+    p->started_at[slot] = 0;
     p->busy--;
     p->completed++;
     if (--b->left == 0) {
@@ -122,6 +134,7 @@ static void *worker_main(void *arg)
     MS_INVARIANT(me < p->capacity_threads);
     bulk_set_source(warm_cache_source(p->caches[me])); /* this thread's big blocks stay warm */
     ms_mutex_lock(&p->lock);
+    const size_t slot = p->next_slot++;
     for (;;) {
         while (!p->ready && (fq_length(p->fq) == 0 || p->reserving) && !atomic_load(&p->stopping))
             ms_cond_wait(&p->has_work, &p->lock);
@@ -142,14 +155,16 @@ static void *worker_main(void *arg)
         batch *b = it->batch;
         MS_INVARIANT(p->queued > 0);
         p->queued--;
-        account_busy(p, clock_mono_s());
+        const double now = clock_mono_s();
+        account_busy(p, now);
+        p->started_at[slot] = now;
         p->busy++;
         ms_mutex_unlock(&p->lock);
 
         it->work(it); /* no lock held; `it` may be freed by now */
 
         ms_mutex_lock(&p->lock);
-        item_returned(p, b);
+        item_returned(p, b, slot);
     }
     ms_mutex_unlock(&p->lock);
     return NULL;
@@ -205,12 +220,14 @@ int pool_create(size_t workers, size_t capacity, pool **out)
     if (!p)
         return -ENOMEM;
     p->threads = calloc(workers, sizeof *p->threads);
+    p->started_at = calloc(workers, sizeof *p->started_at);
     p->fq = fq_create((size_t)256 << 10); /* 256 KiB per turn: about one light request */
     p->capacity_threads = workers;
-    int rc = p->threads && p->fq && caches_create(p) == 0 ? sync_init(p) : ENOMEM;
+    int rc = p->threads && p->started_at && p->fq && caches_create(p) == 0 ? sync_init(p) : ENOMEM;
     if (rc != 0) {
         caches_destroy(p);
         fq_destroy(p->fq);
+        free(p->started_at);
         free(p->threads);
         free(p);
         return -rc;
@@ -304,14 +321,40 @@ int pool_submit(pool *p, pool_item *item)
     return pool_submit_batch(p, &item, 1);
 }
 
+/* Lock held: seconds until a worker is free for a new batch, 0 if one is
+ * idle: until the first busy worker frees, then the items of started
+ * batches still ready (a compare's other models) at the mean item time
+ * over the workers.  An item that has run e seconds has max(mean - e, e)
+ * left: what the mean says, but past half the mean as long again as it has
+ * run (work that has run long tends to run long; with no item timed, e). */
+static double first_free_s(const pool *p, double now)
+{
+    if (p->busy < p->nthreads)
+        return 0;
+    const double mean = p->done_items > 0 ? p->done_item_s / p->done_items : 0;
+    double first = -1;
+    for (size_t i = 0; i < p->nthreads; i++) {
+        if (p->started_at[i] <= 0)
+            continue;
+        const double e = now - p->started_at[i], left = mean - e > e ? mean - e : e;
+        if (first < 0 || left < first)
+            first = left;
+    }
+    size_t ready = 0; /* items of started batches that no worker has yet */
+    for (const pool_item *it = p->ready; it; it = it->next)
+        ready++;
+    return (first > 0 ? first : 0) + (double)ready * mean / (double)p->nthreads;
+}
+
 double pool_estimate_wait(pool *p, const char *client)
 {
     ms_mutex_lock(&p->lock);
     double rate = p->busy_s > 0 ? p->done_batches / p->busy_s : 0;
     double ahead = (double)fq_entries_ahead(p->fq, client);
     int idle = p->busy < p->nthreads && fq_length(p->fq) == 0;
+    const double first = idle ? 0 : first_free_s(p, clock_mono_s());
     ms_mutex_unlock(&p->lock);
-    return idle || rate <= 0 ? 0 : ahead / rate;
+    return idle ? 0 : first + (rate > 0 ? ahead / rate : 0);
 }
 
 int pool_request_place(pool *p, const char *client, const char *id, size_t *ahead, double *wait_s)
@@ -388,6 +431,7 @@ void pool_destroy(pool *p)
     ms_mutex_destroy(&p->lock);
     fq_destroy(p->fq);
     caches_destroy(p);
+    free(p->started_at);
     free(p->threads);
     free(p);
 }

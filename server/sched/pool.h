@@ -109,9 +109,12 @@ int pool_submit(pool *p, pool_item *item);
 
 /*
  * Seconds a new batch from `client` is expected to wait before it starts:
- * the batches fair order serves first (fq_entries_ahead) over the recent
- * drain rate in batches per busy second.  0 when a worker is free and
- * nothing waits, or while no rate has been measured.
+ * while every worker is busy, the time until one is expected to be free
+ * (from how long the running items have run, and the items of started
+ * batches still to run, at the mean item time), plus the
+ * batches fair order serves first (fq_entries_ahead) over the recent drain
+ * rate in batches per busy second (none while no rate has been measured).
+ * 0 when a worker is free and nothing waits.
  */
 double pool_estimate_wait(pool *p, const char *client);
 

@@ -1,0 +1,176 @@
+/*
+ * Deadlines and estimates over real sockets (issue 23, defects 5 and 7):
+ *
+ *  1. A synchronous sweep's --deadline counts from its arrival, also when
+ *     its decode waited in the queue: with one worker held by a compare
+ *     for 1.5 s after the sweep arrived, the sweep (one point of ~3 s) is
+ *     answered by its deadline of 3 s from arrival, not 3 s after its
+ *     decode started (with a 200 at ~4.5 s).
+ *  2. GET /api/v1/queue's est_wait_s counts running work: while the only
+ *     worker runs a ~3 s compare and nothing waits, the expected wait
+ *     of a new request is never 0, and at its largest it is of the order
+ *     of the real wait.
+ *
+ * The waits are on /metrics or on replies; the one timed hold (1.5 s) is
+ * the scenario itself: how long the sweep's decode must wait.
+ */
+#include <poll.h>
+#include <pthread.h>
+#include <stdatomic.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+#include <unistd.h>
+
+#include <cjson/cJSON.h>
+#include <curl/curl.h>
+
+#include "check.h"
+#include "http_client.h"
+#include "http_expect.h"
+
+static const char *binary;
+
+/* three models of ~1 s of solver work each, unloaded (a 1 kHz sine caps the step) */
+#define SLOW_BASE "{\"models\":[\"exact\",\"approximate\",\"approximate_nonholonomic\"],\"t_end\":70,\"samples\":3," \
+                  "\"torques\":{\"type\":\"sine\",\"amplitude\":[0.1,0.1,0.1,0.1],\"frequency\":[1000,1000,1000,1000]}}"
+#define LIGHT "{\"torques\":{\"type\":\"constant\",\"values\":[0.05,0.25,-0.05,0.2]},\"t_end\":1,\"samples\":11}"
+/* one point of the same ~3 s compare */
+#define SLOW_SWEEP "{\"base\":" SLOW_BASE ",\"parameters\":[{\"path\":\"/initial/omega\",\"values\":[0]}]}"
+
+static double now_s(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+typedef struct post {
+    int port;
+    const char *path, *body;
+    long status;
+    char body_head[200];
+    double sent, answered;
+    atomic_int done;
+} post;
+
+static void *post_thread(void *arg)
+{
+    post *p = arg;
+    http_reply r;
+    p->sent = now_s();
+    p->status = http_post_json(p->port, p->path, p->body, &r) == 0 ? r.status : -1;
+    p->answered = now_s();
+    if (p->status > 0) {
+        snprintf(p->body_head, sizeof p->body_head, "%s", r.body);
+        http_reply_free(&r);
+    }
+    atomic_store(&p->done, 1);
+    return NULL;
+}
+
+/* A raw compare POST whose client will hang up: the socket, or -1. */
+static int raw_post_open(int port, const char *body)
+{
+    int fd = raw_connect(NULL, port);
+    if (fd < 0)
+        return -1;
+    char req[1024];
+    int n = snprintf(req, sizeof req,
+                     "POST /api/v1/compare HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\n"
+                     "Content-Length: %zu\r\n\r\n%s", strlen(body), body);
+    if (raw_send_all(fd, req, (size_t)n) != 0) {
+        close(fd);
+        return -1;
+    }
+    return fd;
+}
+
+static void test_sweep_deadline_from_arrival(void)
+{
+    test_server s;
+    const char *args[] = {"--workers", "1", "--deadline", "3", "--quiet", NULL};
+    CHECK(server_spawn(&s, binary, args) == 0);
+    int blocker = raw_post_open(s.port, SLOW_BASE);
+    CHECK(blocker >= 0);
+    CHECK(http_metric_await_at_least(s.port, "mecanum_workers_busy", 1, 10) >= 1);
+    post sw = {.port = s.port, .path = "/api/v1/sweep", .body = SLOW_SWEEP};
+    pthread_t t;
+    pthread_create(&t, NULL, post_thread, &sw);
+    CHECK(http_metric_await_at_least(s.port, "mecanum_queue_waiting_requests", 1, 10) >= 1);
+    /* the decode waits 1.5 s; then the blocker's client hangs up, freeing the worker */
+    struct pollfd p = {.fd = blocker, .events = POLLIN};
+    (void)poll(&p, 1, 1500);
+    close(blocker);
+    pthread_join(t, NULL);
+    const double took = sw.answered - sw.sent;
+    fprintf(stderr, "sync sweep behind a 1.5 s wait, --deadline 3: %ld after %.2f s: %s\n", sw.status, took, sw.body_head);
+    CHECK(sw.status == 504 || sw.status == 503);
+    CHECK(took < 3.0 + 0.9);
+    CHECK(server_terminate(&s) == 0);
+}
+
+static double queue_est_wait(int port)
+{
+    http_reply r;
+    double v = -1;
+    if (http_request(port, "GET", "/api/v1/queue", NULL, NULL, &r) == 0 && r.status == 200) {
+        cJSON *j = cJSON_Parse(r.body);
+        cJSON *e = cJSON_GetObjectItem(j, "est_wait_s");
+        v = cJSON_IsNumber(e) ? e->valuedouble : -1;
+        cJSON_Delete(j);
+    }
+    if (r.body)
+        http_reply_free(&r);
+    return v;
+}
+
+static void test_est_wait_counts_running(void)
+{
+    test_server s;
+    const char *args[] = {"--workers", "1", "--quiet", NULL};
+    CHECK(server_spawn(&s, binary, args) == 0);
+    for (int i = 0; i < 5; i++) /* a drain rate to estimate with */
+        expect_reply(s.port, "POST", "/api/v1/simulate", LIGHT, (const char *const[]){"Content-Type: application/json", NULL},
+                     200, NULL);
+    post slow = {.port = s.port, .path = "/api/v1/compare", .body = SLOW_BASE};
+    pthread_t t;
+    pthread_create(&t, NULL, post_thread, &slow);
+    CHECK(http_metric_await_at_least(s.port, "mecanum_workers_busy", 1, 10) >= 1);
+    const double first = now_s();
+    double max_est = 0, min_est = 1e9;
+    int readings = 0;
+    while (!atomic_load(&slow.done)) {
+        const double est = queue_est_wait(s.port);
+        if (atomic_load(&slow.done))
+            break; /* the worker may have been free when it was read */
+        readings++;
+        max_est = est > max_est ? est : max_est;
+        min_est = est < min_est ? est : min_est;
+        struct pollfd none = {.fd = -1};
+        (void)poll(&none, 0, 50); /* sampling interval */
+    }
+    pthread_join(t, NULL);
+    const double real = slow.answered - first;
+    fprintf(stderr, "est_wait_s while a %.2f s compare held the only worker: %d readings, %.3g..%.3g s\n", real,
+            readings, min_est, max_est);
+    CHECK(slow.status == 200);
+    CHECK(readings > 0 && min_est > 0);
+    CHECK(max_est >= 0.25 * real && max_est <= 4 * real + 1);
+    CHECK(server_terminate(&s) == 0);
+}
+
+int main(int argc, char **argv)
+{
+    if (argc < 2) {
+        fprintf(stderr, "usage: test_estimates SERVER_BINARY\n");
+        return 2;
+    }
+    binary = argv[1];
+    curl_global_init(CURL_GLOBAL_ALL);
+    test_sweep_deadline_from_arrival();
+    test_est_wait_counts_running();
+    curl_global_cleanup();
+    return check_summary("test_estimates");
+}
