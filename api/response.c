@@ -70,12 +70,14 @@ static void write_run(outbuf *b, const api_request *req, const sim_result *r)
         outbuf_printf(b, "%s\"%s\":\"%s\"", k ? "," : "", sim_series_name(r->series[k]),
                       sim_series_unit(r->series[k]));
     const sim_stats *st = &r->stats;
+    outbuf_printf(b, "},\"stats\":{\"method\":\"%s\",\"rtol\":", sim_method_name(st->method));
+    outbuf_double(b, st->rtol, 0); /* the shortest form: 1e-12, not 9.9999999999999998e-13 */
+    outbuf_puts(b, ",\"atol\":");
+    outbuf_double(b, st->atol, 0);
     outbuf_printf(b,
-                  "},\"stats\":{\"method\":\"%s\",\"rtol\":%.17g,\"atol\":%.17g,\"steps\":%ld,"
-                  "\"rhs_evals\":%ld,\"error_test_fails\":%ld,\"nonlinear_fails\":%ld,"
+                  ",\"steps\":%ld,\"rhs_evals\":%ld,\"error_test_fails\":%ld,\"nonlinear_fails\":%ld,"
                   "\"restarts\":%ld,\"wall_time_s\":%.6g",
-                  sim_method_name(st->method), st->rtol, st->atol, st->steps, st->rhs_evals, st->error_test_fails,
-                  st->nonlinear_fails, st->restarts, st->wall_seconds);
+                  st->steps, st->rhs_evals, st->error_test_fails, st->nonlinear_fails, st->restarts, st->wall_seconds);
     if (st->slip_checked) { /* null: no sample needed more than mu */
         outbuf_puts(b, ",\"slip_onset_t\":");
         if (isnan(st->slip_onset_t))

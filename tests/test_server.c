@@ -353,6 +353,23 @@ static size_t discard_body(char *p, size_t size, size_t n, void *ud)
 /* One curl handle through GETs, HEADs, static files and error replies (GET
  * and POST): every one reuses the first connection (keep-alive), so curl
  * opens exactly one. */
+/* Every number of a reply in its shortest round-trip form (api/dtoa.h):
+ * the solver's tolerances too (issue 23: atol was 9.9999999999999998e-13). */
+static void test_shortest_numbers(int port)
+{
+    http_reply r;
+    CHECK(http_post_json(port, "/api/v1/simulate",
+                         "{\"t_end\":1,\"samples\":3,\"torques\":{\"type\":\"constant\",\"values\":[0.05,0.25,-0.05,0.2]},"
+                         "\"solver\":{\"rtol\":1e-6,\"atol\":1e-12}}",
+                         &r) == 0);
+    const int ok = r.status == 200 && strstr(r.body, "\"rtol\":1e-6,") &&
+                   strstr(r.body, "\"atol\":1e-12,");
+    if (!ok)
+        fprintf(stderr, "stats not in the shortest form: %.200s\n", r.body ? strstr(r.body, "\"stats\"") : "");
+    CHECK(ok);
+    http_reply_free(&r);
+}
+
 static void test_keep_alive(int port)
 {
     CURL *h = curl_easy_init();
@@ -796,6 +813,7 @@ int main(int argc, char **argv)
     test_simulate_matches_handler(s.port);
     test_errors(s.port);
     test_static(s.port);
+    test_shortest_numbers(s.port);
     test_keep_alive(s.port);
     test_gzip_replies(s.port);
     CHECK(server_terminate(&s) == 0);

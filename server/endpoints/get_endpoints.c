@@ -61,16 +61,21 @@ enum MHD_Result serve_static(request_state *rs, const char *url)
     return reply_queue(rs, (unsigned)status, r);
 }
 
+/* Numbers in their shortest form (dtoa.h): --deadline 0.3 is 0.3. */
 static void write_limits(outbuf *b, const server_config *c)
 {
+    outbuf_printf(b, "{\"max_body\":%zu,\"max_samples\":%zu,\"max_t_end\":", c->max_body, c->limits.max_samples);
+    outbuf_double(b, c->limits.max_t_end, 0);
+    outbuf_printf(b, ",\"max_knots\":%zu,\"max_steps\":%ld,\"deadline_s\":", c->limits.max_knots, c->limits.max_steps);
+    outbuf_double(b, c->limits.deadline_s, 0);
     outbuf_printf(b,
-                  "{\"max_body\":%zu,\"max_samples\":%zu,\"max_t_end\":%.17g,\"max_knots\":%zu,"
-                  "\"max_steps\":%ld,\"deadline_s\":%.17g,\"workers\":%u,\"sweep_sync_points\":%zu,"
-                  "\"max_sweep_points\":%zu,\"max_sweeps\":%u,\"max_jobs\":%u,\"job_ttl_s\":%.17g,"
-                  "\"job_deadline_s\":%.17g}",
-                  c->max_body, c->limits.max_samples, c->limits.max_t_end, c->limits.max_knots,
-                  c->limits.max_steps, c->limits.deadline_s, c->workers, c->sweep_sync_points,
-                  c->max_sweep_points, c->max_sweeps, c->max_jobs, c->job_ttl_s, c->job_deadline_s);
+                  ",\"workers\":%u,\"sweep_sync_points\":%zu,\"max_sweep_points\":%zu,\"max_sweeps\":%u,"
+                  "\"max_jobs\":%u,\"job_ttl_s\":",
+                  c->workers, c->sweep_sync_points, c->max_sweep_points, c->max_sweeps, c->max_jobs);
+    outbuf_double(b, c->job_ttl_s, 0);
+    outbuf_puts(b, ",\"job_deadline_s\":");
+    outbuf_double(b, c->job_deadline_s, 0);
+    outbuf_puts(b, "}");
 }
 
 enum MHD_Result serve_get(request_state *rs, metrics_endpoint ep)
