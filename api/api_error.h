@@ -6,8 +6,8 @@
  *
  * Codes (status):
  *   invalid_json (400)     body is not UTF-8 JSON text, or has control bytes
- *                          (also when cJSON runs out of memory parsing it:
- *                          cJSON returns NULL for both, tests/test_alloc_fail)
+ *                          (not when cJSON runs out of memory parsing it:
+ *                          that is internal, json_parse.h)
  *   invalid_type (422)     a field has the wrong JSON type
  *   missing_field (422)    a required field is absent
  *   unknown_field (422)    a field the API does not define (typos are not

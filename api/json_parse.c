@@ -25,11 +25,18 @@ int api_json_parse(const char *text, size_t len, const char *what, cJSON **out, 
     memcpy(copy, text, len);
     copy[len] = '\0';
     const char *end = NULL;
+    const int saved_errno = errno;
+    errno = 0;
     pthread_mutex_lock(&parse_lock);
     cJSON *root = cJSON_ParseWithLengthOpts(copy, len, &end, 0);
     pthread_mutex_unlock(&parse_lock);
+    const int oom = !root && errno == ENOMEM;
+    errno = saved_errno;
     int rc = 0;
-    if (!root) {
+    if (oom) {
+        api_error_set(err, 500, "internal", NULL, "out of memory");
+        rc = -ENOMEM;
+    } else if (!root) {
         size_t at = end && end >= copy ? (size_t)(end - copy) : 0;
         api_error_set(err, 400, "invalid_json", NULL, "the %s is not valid JSON (error near byte %zu)", what, at);
         rc = -EINVAL;

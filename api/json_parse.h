@@ -13,6 +13,10 @@
  * the error offset comes from return_parse_end, never from
  * cJSON_GetErrorPtr.  Nothing else in the API may call cJSON_Parse*.
  *
+ * cJSON returns NULL both for bad text and when an allocation fails; the
+ * two are told apart by errno, which a failed malloc sets to ENOMEM (POSIX)
+ * and which nothing else cJSON calls sets to it (strtod sets only ERANGE).
+ *
  * Threads: callable from any thread.  Lock rule: the mutex is a leaf, held
  * only across cJSON_ParseWithLengthOpts (the tree it returns is the
  * caller's; walking and freeing it needs no lock).
@@ -30,7 +34,8 @@
  * Parses `len` bytes (not NUL-terminated; anything) as one JSON value with
  * only whitespace after it.  `what` names the text in messages ("request
  * body").  Returns 0 with *out (free with cJSON_Delete), or -EINVAL with
- * *err filled (400 invalid_json, naming the byte), or -ENOMEM (500).
+ * *err filled (400 invalid_json, naming the byte), or -ENOMEM with *err
+ * filled (500 internal: out of memory, also inside cJSON).
  */
 int api_json_parse(const char *text, size_t len, const char *what, cJSON **out, api_error *err);
 

@@ -187,8 +187,10 @@ static long untracked_leaks(int verbose)
 
 void *FAILING(malloc)(size_t n)
 {
-    if (should_fail())
+    if (should_fail()) {
+        errno = ENOMEM; /* like a real failure (POSIX) */
         return NULL;
+    }
     void *p = REAL(malloc)(n);
     if (p)
         live_blocks++;
@@ -198,8 +200,10 @@ void *FAILING(malloc)(size_t n)
 
 void *FAILING(calloc)(size_t k, size_t n)
 {
-    if (should_fail())
+    if (should_fail()) {
+        errno = ENOMEM;
         return NULL;
+    }
     void *p = REAL(calloc)(k, n);
     if (p)
         live_blocks++;
@@ -209,8 +213,10 @@ void *FAILING(calloc)(size_t k, size_t n)
 
 void *FAILING(realloc)(void *old, size_t n)
 {
-    if (should_fail())
+    if (should_fail()) {
+        errno = ENOMEM;
         return NULL; /* like a real failure: old stays valid */
+    }
     void *p = REAL(realloc)(old, n);
     if (p) {
         untrack(old);
@@ -459,8 +465,8 @@ static void decode_step(void *p)
     memset(&err, 0, sizeof err);
     int rc = api_request_decode(c->body, strlen(c->body), c->kind, &c->lim, &req, &err);
     disarm();
-    if (injected) { /* cJSON cannot tell a failed allocation from bad JSON: 400 */
-        CHECK(rc < 0 && (err.status == 500 || err.status == 400) && err.message[0]);
+    if (injected) { /* an allocation failure is the server's: 500, never 400 invalid_json */
+        CHECK(rc < 0 && err.status == 500 && err.message[0]);
         c->status_400 += err.status == 400;
         c->status_500 += err.status == 500;
     } else {
