@@ -8,6 +8,7 @@
 
 #include <errno.h>
 #include <fcntl.h>
+#include <ftw.h>
 #include <limits.h>
 #include <pthread.h>
 #include <stdio.h>
@@ -255,6 +256,18 @@ static int read_all(int fd, size_t size, char **out)
     return 0;
 }
 
+/* Reads and compresses f; 0 with the result in *out, *len. */
+static int compress_file(const static_file *f, char **out, size_t *len)
+{
+    char *plain;
+    int rc = read_all(f->fd, (size_t)f->size, &plain);
+    if (rc == 0) {
+        rc = gzip_compress(plain, (size_t)f->size, 6, out, len);
+        free(plain);
+    }
+    return rc;
+}
+
 int static_gzip(const static_file *f, char **out, size_t *len)
 {
     ms_mutex_lock(&gz_lock);
@@ -272,16 +285,39 @@ int static_gzip(const static_file *f, char **out, size_t *len)
         return rc;
     }
     ms_mutex_unlock(&gz_lock);
-    char *plain;
-    rc = read_all(f->fd, (size_t)f->size, &plain);
-    if (rc == 0) {
-        rc = gzip_compress(plain, (size_t)f->size, 6, out, len);
-        free(plain);
-    }
-    if (rc == 0) {
+    return -EAGAIN; /* not compressed at start: sent plain (never compressed here) */
+}
+
+/* static_gzip_warm's walk (nftw has no user pointer; it runs before any thread) */
+static const static_root *warm_root;
+static size_t warm_files;
+
+static int warm_one(const char *path, const struct stat *st, int type, struct FTW *ftw)
+{
+    (void)st;
+    (void)ftw;
+    if (type != FTW_F || strncmp(path, warm_root->path, warm_root->len) != 0 || path[warm_root->len] != '/')
+        return 0;
+    static_file f;
+    if (static_open(warm_root, path + warm_root->len, &f) != 0)
+        return 0;
+    char *gz;
+    size_t len;
+    if (f.compressible && compress_file(&f, &gz, &len) == 0) {
         ms_mutex_lock(&gz_lock);
-        gz_keep(f, *out, *len);
+        gz_keep(&f, gz, len);
         ms_mutex_unlock(&gz_lock);
+        bulk_free(gz); /* gzip_compress's output (the cache keeps a copy) */
+        warm_files++;
     }
-    return rc;
+    close(f.fd);
+    return 0;
+}
+
+size_t static_gzip_warm(const static_root *r)
+{
+    warm_root = r;
+    warm_files = 0;
+    (void)nftw(r->path, warm_one, 16, FTW_PHYS);
+    return warm_files;
 }

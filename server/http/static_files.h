@@ -16,12 +16,15 @@
  * year, anything else is fresh for 5 minutes and then revalidated.
  *
  * Compression: text files (HTML, JS, CSS, JSON, SVG) of GZIP_MIN_BYTES or
- * more are sent gzip'd to clients that accept it.  static_gzip() compresses
- * a file once and keeps the result in a small cache (at most
- * STATIC_GZIP_CACHE_ENTRIES files, STATIC_GZIP_CACHE_BYTES in all; keyed by
- * real path, size and mtime, so an edited file is compressed again).  The
- * cache has one mutex, held only inside static_gzip and never together with
- * any other lock.
+ * more are sent gzip'd to clients that accept it.  static_gzip_warm()
+ * compresses every such file under the root once, at start, before MHD's
+ * thread exists, into a small cache (at most STATIC_GZIP_CACHE_ENTRIES
+ * files, STATIC_GZIP_CACHE_BYTES in all; keyed by real path, size and
+ * mtime); static_gzip() only looks a file up, so no request compresses on
+ * MHD's thread (plotly.min.js took 141-222 ms there, issue 23).  A file
+ * edited after start, or one the cache could not hold, is sent plain until
+ * the next start.  The cache has one mutex, held only inside these two and
+ * never together with any other lock.
  */
 #ifndef MECANUM_STATIC_FILES_H
 #define MECANUM_STATIC_FILES_H
@@ -71,10 +74,15 @@ int static_not_modified(const static_file *f, const char *if_none_match, const c
 const char *static_cache_control(const static_file *f, int versioned);
 
 /*
- * The gzip'd content of f, as a copy in bulk memory the caller releases
- * with bulk_free (*out, *len; model/bulk.h).  Reads f->fd from offset 0 when not cached.  Returns 0, -ENOMEM,
- * or -EIO.
+ * The gzip'd content of f from the cache, as a copy in bulk memory the
+ * caller releases with bulk_free (*out, *len; model/bulk.h).  Returns 0,
+ * -ENOMEM, or -EAGAIN when this version of f was not compressed at start
+ * (send it plain).
  */
 int static_gzip(const static_file *f, char **out, size_t *len);
+
+/* At start, single-threaded: compresses every compressible file under r
+ * into the cache; returns how many. */
+size_t static_gzip_warm(const static_root *r);
 
 #endif

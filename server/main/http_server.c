@@ -237,6 +237,8 @@ int server_start(const server_config *cfg, server **out)
     if (!s->has_root)
         fprintf(stderr, "mecanum-server: static directory '%s' not found; the page is not served\n",
                 cfg->static_dir);
+    else
+        (void)static_gzip_warm(&s->root); /* before MHD's thread: it never compresses a file */
     rc = start_workers(s);
     if (rc == 0)
         rc = start_sweeps(s);
