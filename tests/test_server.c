@@ -784,6 +784,75 @@ static void test_shutdown_while_sending(void)
 }
 
 /* --api-gzip 0: replies stay identity even for a client that asks. */
+/* Static files are gzip'd at start, never on libmicrohttpd's thread (issue
+ * 23): a /healthz beside the first gzip'd fetch of an 8 MB script does not
+ * wait for its compression (~0.5 s at level 6), and a file edited after
+ * start goes plain. */
+typedef struct healthz_loop {
+    int port;
+    atomic_int stop;
+    double worst_s;
+} healthz_loop;
+
+static void *healthz_thread(void *arg)
+{
+    healthz_loop *h = arg;
+    while (!atomic_load(&h->stop)) {
+        http_reply r;
+        if (http_request(h->port, "GET", "/healthz", NULL, NULL, &r) == 0) {
+            h->worst_s = r.seconds > h->worst_s ? r.seconds : h->worst_s;
+            http_reply_free(&r);
+        }
+    }
+    return NULL;
+}
+
+static void test_static_gzip_at_start(void)
+{
+    char dir[] = "/tmp/mecanum-static-XXXXXX", path[64];
+    CHECK(mkdtemp(dir) != NULL);
+    snprintf(path, sizeof path, "%s/big.js", dir);
+    FILE *f = fopen(path, "w");
+    CHECK(f != NULL);
+    unsigned x = 12345;
+    for (int i = 0; i < (8 << 20) / 16; i++) { /* text that compresses, slowly */
+        x = x * 1103515245u + 12345u;
+        fprintf(f, "v%08x=%05u;\n", x, (x >> 7) % 99991);
+    }
+    fclose(f);
+    test_server s;
+    const char *args[] = {"--static", dir, "--quiet", NULL};
+    CHECK(server_spawn(&s, binary, args) == 0);
+    healthz_loop h = {.port = s.port};
+    pthread_t t;
+    pthread_create(&t, NULL, healthz_thread, &h);
+    const char *gz[] = {"Accept-Encoding: gzip", NULL};
+    http_reply r;
+    char enc[32] = "";
+    CHECK(http_request(s.port, "GET", "/big.js", NULL, gz, &r) == 0 && r.status == 200);
+    http_header(&r, "Content-Encoding", enc, sizeof enc);
+    const double fetch = r.seconds;
+    http_reply_free(&r);
+    atomic_store(&h.stop, 1);
+    pthread_join(t, NULL);
+    fprintf(stderr, "first gzip'd fetch of 8 MB: %.3f s; /healthz's worst beside it: %.1f ms\n", fetch,
+            1e3 * h.worst_s);
+    CHECK(strcmp(enc, "gzip") == 0);
+    CHECK(h.worst_s < 0.3); /* compressing it there took 0.85 s */
+    f = fopen(path, "a"); /* a new version: plain until the next start */
+    CHECK(f != NULL);
+    fputs("var edited = 1;\n", f);
+    fclose(f);
+    enc[0] = '\0';
+    CHECK(http_request(s.port, "GET", "/big.js", NULL, gz, &r) == 0 && r.status == 200);
+    http_header(&r, "Content-Encoding", enc, sizeof enc);
+    CHECK(enc[0] == '\0' && strstr(r.body, "var edited = 1;"));
+    http_reply_free(&r);
+    CHECK(server_terminate(&s) == 0);
+    unlink(path);
+    rmdir(dir);
+}
+
 static void test_gzip_off(void)
 {
     test_server s;
@@ -818,6 +887,7 @@ int main(int argc, char **argv)
     test_gzip_replies(s.port);
     CHECK(server_terminate(&s) == 0);
     test_gzip_off();
+    test_static_gzip_at_start();
     test_concurrent();
     test_full_queue_and_recovery();
     test_deadline();
