@@ -20,6 +20,7 @@
 #include <string.h>
 #include <sys/stat.h>
 #include <sys/wait.h>
+#include <time.h>
 #include <unistd.h>
 #include <zlib.h>
 
@@ -783,7 +784,6 @@ static void test_shutdown_while_sending(void)
     CHECK(server_terminate(&s) == 0);
 }
 
-/* --api-gzip 0: replies stay identity even for a client that asks. */
 /* Static files are gzip'd at start, never on libmicrohttpd's thread (issue
  * 23): a /healthz beside the first gzip'd fetch of an 8 MB script does not
  * wait for its compression (~0.5 s at level 6), and a file edited after
@@ -853,6 +853,34 @@ static void test_static_gzip_at_start(void)
     rmdir(dir);
 }
 
+/* What docs/server.md promises a slow reader at SIGTERM: --grace from the
+ * signal, not from its progress; then the download is cut (the client sees
+ * a short body) and the server exits: the ~40 MB compare read at 4 MB/s
+ * with --grace 1 is cut, and the stop takes about a second, not ten. */
+static void test_shutdown_cuts_slow_download(void)
+{
+    test_server s;
+    const char *args[] = {"--workers", "2", "--grace", "1", "--quiet", NULL};
+    CHECK(server_spawn(&s, binary, args) == 0);
+    slow_download d = {.port = s.port, .body = BIG_COMPARE};
+    pthread_t t;
+    pthread_create(&t, NULL, download_slowly, &d);
+    while (atomic_load(&d.received) == 0 && d.curl_code == 0 && d.status == 0)
+        usleep(1000); /* until the first bytes of the reply are in */
+    struct timespec a, b;
+    clock_gettime(CLOCK_MONOTONIC, &a);
+    const int rc = server_terminate(&s);
+    clock_gettime(CLOCK_MONOTONIC, &b);
+    pthread_join(t, NULL);
+    const double stop_s = (double)(b.tv_sec - a.tv_sec) + 1e-9 * (double)(b.tv_nsec - a.tv_nsec);
+    const size_t got = atomic_load(&d.received);
+    printf("# shutdown with --grace 1 while a slow reader downloads: stopped in %.2f s, %zu bytes arrived, curl %d\n",
+           stop_s, got, d.curl_code);
+    CHECK(rc == 0 && stop_s < 1 + 2.5);
+    CHECK(d.curl_code != 0 && got < (38u << 20)); /* cut: fewer bytes than the reply's 40 MB */
+}
+
+/* --api-gzip 0: replies stay identity even for a client that asks. */
 static void test_gzip_off(void)
 {
     test_server s;
@@ -895,6 +923,7 @@ int main(int argc, char **argv)
     test_graceful_shutdown();
     test_shutdown_late_request();
     test_shutdown_while_sending();
+    test_shutdown_cuts_slow_download();
     char cmd[200];
     snprintf(cmd, sizeof cmd, "rm -rf %s", static_dir);
     if (system(cmd) != 0)
