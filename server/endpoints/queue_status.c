@@ -16,7 +16,7 @@ void queue_status_write_json(outbuf *b, pool *p, const char *client, const char 
 {
     pool_stats st;
     pool_get_stats(p, &st);
-    const double wait = pool_estimate_wait(p, client);
+    const double wait = pool_estimate_wait(p, client, 1);
     outbuf_printf(b, "{\"waiting\":%zu,\"running\":%zu,\"drain_per_s\":%.3g,\"est_wait_s\":%.3g",
                   st.waiting_batches, st.busy, st.batches_per_s, wait);
     if (id) {

@@ -29,7 +29,7 @@ int submit_and_suspend(request_state *rs, pool_item **items, size_t n)
         id = NULL; /* not of our form (a proxy's, say): the request has no id */
     if (s->cfg.limits.deadline_s > 0 && rs->deadline == 0)
         rs->deadline = rs->t0 + s->cfg.limits.deadline_s;
-    const double wait = pool_estimate_wait(s->workers, rs->client.text);
+    const double wait = pool_estimate_wait(s->workers, rs->client.text, 0); /* what waits, not a guess */
     if (rs->deadline > 0 && clock_mono_s() + wait > rs->deadline)
         return -ETIME;
     atomic_store(&rs->gate, 2);
@@ -52,7 +52,7 @@ void complete_async(request_state *rs)
 
 unsigned retry_after_s(const request_state *rs)
 {
-    double w = ceil(pool_estimate_wait(rs->srv->workers, rs->client.text));
+    double w = ceil(pool_estimate_wait(rs->srv->workers, rs->client.text, 1));
     return w < 1 ? 1 : w > 120 ? 120 : (unsigned)w;
 }
 

@@ -32,7 +32,8 @@ typedef struct request_work {
  * rs->cost bytes for rs->client in the pool's fair queue, and suspends rs's
  * connection.  rs->deadline (t0 + --deadline) covers the wait and every
  * model: a request whose expected wait before it starts
- * (pool_estimate_wait) already passes it is refused here.  The request's
+ * (pool_estimate_wait, without the running work's guessed remainder)
+ * already passes it is refused here.  The request's
  * id is its X-Request-Id header if that is of the form of queue_status.h;
  * any other value is ignored (the request has no id), never refused.
  * Returns 0, or with nothing queued and the connection not suspended:

@@ -346,13 +346,13 @@ static double first_free_s(const pool *p, double now)
     return (first > 0 ? first : 0) + (double)ready * mean / (double)p->nthreads;
 }
 
-double pool_estimate_wait(pool *p, const char *client)
+double pool_estimate_wait(pool *p, const char *client, int with_running)
 {
     ms_mutex_lock(&p->lock);
     double rate = p->busy_s > 0 ? p->done_batches / p->busy_s : 0;
     double ahead = (double)fq_entries_ahead(p->fq, client);
     int idle = p->busy < p->nthreads && fq_length(p->fq) == 0;
-    const double first = idle ? 0 : first_free_s(p, clock_mono_s());
+    const double first = idle || !with_running ? 0 : first_free_s(p, clock_mono_s());
     ms_mutex_unlock(&p->lock);
     return idle ? 0 : first + (rate > 0 ? ahead / rate : 0);
 }

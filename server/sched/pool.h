@@ -114,9 +114,12 @@ int pool_submit(pool *p, pool_item *item);
  * batches still to run, at the mean item time), plus the
  * batches fair order serves first (fq_entries_ahead) over the recent drain
  * rate in batches per busy second (none while no rate has been measured).
- * 0 when a worker is free and nothing waits.
+ * 0 when a worker is free and nothing waits.  with_running 0 leaves the
+ * running work out: what its remaining time is, is a guess (an item about
+ * to return that ran long counts as long again), good for a client's
+ * expectation and Retry-After, not for refusing a request.
  */
-double pool_estimate_wait(pool *p, const char *client);
+double pool_estimate_wait(pool *p, const char *client, int with_running);
 
 /*
  * Where the waiting batch of `client` with `id` stands: returns 1 and sets
