@@ -208,7 +208,7 @@ long http_metric(int port, const char *name)
     return v;
 }
 
-static double mono_s(void)
+double http_mono_s(void)
 {
     struct timespec ts;
     clock_gettime(CLOCK_MONOTONIC, &ts);
@@ -218,14 +218,14 @@ static double mono_s(void)
 /* sign +1: wait for v >= bound; -1: for 0 <= v <= bound. */
 static long await_metric(int port, const char *name, long bound, int sign, double limit_s)
 {
-    const double until = mono_s() + limit_s;
+    const double until = http_mono_s() + limit_s;
     const struct timespec tick = {0, 10 * 1000 * 1000};
     long v = -1;
     for (;;) {
         v = http_metric(port, name);
         if (sign > 0 ? v >= bound : (v >= 0 && v <= bound))
             return v;
-        if (mono_s() >= until)
+        if (http_mono_s() >= until)
             break;
         nanosleep(&tick, NULL);
     }
@@ -272,8 +272,8 @@ int raw_connect(const char *src, int port)
 int raw_read_reply(int fd, double timeout_s, char *buf, size_t cap)
 {
     size_t got = 0, want = 0;
-    double until = mono_s() + timeout_s;
-    while (got + 1 < cap && mono_s() < until && (want == 0 || got < want)) {
+    double until = http_mono_s() + timeout_s;
+    while (got + 1 < cap && http_mono_s() < until && (want == 0 || got < want)) {
         struct pollfd p = {.fd = fd, .events = POLLIN};
         if (poll(&p, 1, 100) <= 0)
             continue;

@@ -53,6 +53,9 @@ long http_metric_await_at_most(int port, const char *name, long at_most, double 
 /* Case-insensitive header lookup in r->headers; copies the value. */
 int http_header(const http_reply *r, const char *name, char *value, size_t cap);
 
+/* CLOCK_MONOTONIC in seconds. */
+double http_mono_s(void);
+
 /* Raw sockets, for what libcurl will not do.  A TCP connection to
  * 127.0.0.1:port from source address src (NULL: any); the fd or -1. */
 int raw_connect(const char *src, int port);

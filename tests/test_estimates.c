@@ -20,7 +20,6 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <time.h>
 #include <unistd.h>
 
 #include <cjson/cJSON.h>
@@ -39,13 +38,6 @@ static const char *binary;
 /* one point of the same ~3 s compare */
 #define SLOW_SWEEP "{\"base\":" SLOW_BASE ",\"parameters\":[{\"path\":\"/initial/omega\",\"values\":[0]}]}"
 
-static double now_s(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
-
 typedef struct post {
     int port;
     const char *path, *body;
@@ -59,9 +51,9 @@ static void *post_thread(void *arg)
 {
     post *p = arg;
     http_reply r;
-    p->sent = now_s();
+    p->sent = http_mono_s();
     p->status = http_post_json(p->port, p->path, p->body, &r) == 0 ? r.status : -1;
-    p->answered = now_s();
+    p->answered = http_mono_s();
     if (p->status > 0) {
         snprintf(p->body_head, sizeof p->body_head, "%s", r.body);
         http_reply_free(&r);
@@ -138,7 +130,7 @@ static void test_est_wait_counts_running(void)
     pthread_t t;
     pthread_create(&t, NULL, post_thread, &slow);
     CHECK(http_metric_await_at_least(s.port, "mecanum_workers_busy", 1, 10) >= 1);
-    const double first = now_s();
+    const double first = http_mono_s();
     double max_est = 0, min_est = 1e9;
     int readings = 0;
     while (!atomic_load(&slow.done)) {

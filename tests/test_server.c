@@ -20,7 +20,6 @@
 #include <string.h>
 #include <sys/stat.h>
 #include <sys/wait.h>
-#include <time.h>
 #include <unistd.h>
 #include <zlib.h>
 
@@ -741,6 +740,16 @@ static size_t count_bytes(char *p, size_t size, size_t n, void *ud)
     return size * n;
 }
 
+static void *download_slowly(void *arg);
+
+/* Starts download_slowly on a thread; returns once the first bytes are in. */
+static void download_begin(slow_download *d, pthread_t *t)
+{
+    pthread_create(t, NULL, download_slowly, d);
+    while (atomic_load(&d->received) == 0 && d->curl_code == 0 && d->status == 0)
+        usleep(1000);
+}
+
 static void *download_slowly(void *arg)
 {
     slow_download *d = arg;
@@ -772,9 +781,7 @@ static void test_shutdown_while_sending(void)
     CHECK(server_spawn(&s, binary, args) == 0);
     slow_download d = {.port = s.port, .body = BIG_COMPARE};
     pthread_t t;
-    pthread_create(&t, NULL, download_slowly, &d);
-    while (atomic_load(&d.received) == 0 && d.curl_code == 0 && d.status == 0)
-        usleep(1000); /* until the first bytes of the reply are in */
+    download_begin(&d, &t);
     kill(s.pid, SIGTERM);
     pthread_join(t, NULL);
     size_t got = atomic_load(&d.received);
@@ -864,15 +871,11 @@ static void test_shutdown_cuts_slow_download(void)
     CHECK(server_spawn(&s, binary, args) == 0);
     slow_download d = {.port = s.port, .body = BIG_COMPARE};
     pthread_t t;
-    pthread_create(&t, NULL, download_slowly, &d);
-    while (atomic_load(&d.received) == 0 && d.curl_code == 0 && d.status == 0)
-        usleep(1000); /* until the first bytes of the reply are in */
-    struct timespec a, b;
-    clock_gettime(CLOCK_MONOTONIC, &a);
+    download_begin(&d, &t);
+    const double a = http_mono_s();
     const int rc = server_terminate(&s);
-    clock_gettime(CLOCK_MONOTONIC, &b);
+    const double stop_s = http_mono_s() - a;
     pthread_join(t, NULL);
-    const double stop_s = (double)(b.tv_sec - a.tv_sec) + 1e-9 * (double)(b.tv_nsec - a.tv_nsec);
     const size_t got = atomic_load(&d.received);
     printf("# shutdown with --grace 1 while a slow reader downloads: stopped in %.2f s, %zu bytes arrived, curl %d\n",
            stop_s, got, d.curl_code);
