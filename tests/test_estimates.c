@@ -131,15 +131,17 @@ static void test_est_wait_counts_running(void)
     pthread_create(&t, NULL, post_thread, &slow);
     CHECK(http_metric_await_at_least(s.port, "mecanum_workers_busy", 1, 10) >= 1);
     const double first = http_mono_s();
-    double max_est = 0, min_est = 1e9;
+    double max_est = 0, min_est = 1e9, last = -1;
     int readings = 0;
     while (!atomic_load(&slow.done)) {
         const double est = queue_est_wait(s.port);
         if (atomic_load(&slow.done))
             break; /* the worker may have been free when it was read */
+        if (last >= 0) /* the last reading may come after the compare ended, before its reply */
+            min_est = last < min_est ? last : min_est;
+        last = est;
         readings++;
         max_est = est > max_est ? est : max_est;
-        min_est = est < min_est ? est : min_est;
         struct pollfd none = {.fd = -1};
         (void)poll(&none, 0, 50); /* sampling interval */
     }
@@ -148,7 +150,7 @@ static void test_est_wait_counts_running(void)
     fprintf(stderr, "est_wait_s while a %.2f s compare held the only worker: %d readings, %.3g..%.3g s\n", real,
             readings, min_est, max_est);
     CHECK(slow.status == 200);
-    CHECK(readings > 0 && min_est > 0);
+    CHECK(readings > 1 && min_est > 0);
     CHECK(max_est >= 0.25 * real && max_est <= 4 * real + 1);
     CHECK(server_terminate(&s) == 0);
 }

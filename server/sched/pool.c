@@ -321,19 +321,17 @@ int pool_submit(pool *p, pool_item *item)
     return pool_submit_batch(p, &item, 1);
 }
 
-/* Lock held: seconds until a worker is free for a new batch, 0 if one is
- * idle: until the first busy worker frees, then the items of started
+/* Lock held: seconds until a worker is free for a new batch: until the
+ * first busy worker frees (0 if one is idle), then the items of started
  * batches still ready (a compare's other models) at the mean item time
  * over the workers.  An item that has run e seconds has max(mean - e, e)
  * left: what the mean says, but past half the mean as long again as it has
  * run (work that has run long tends to run long; with no item timed, e). */
 static double first_free_s(const pool *p, double now)
 {
-    if (p->busy < p->nthreads)
-        return 0;
     const double mean = p->done_items > 0 ? p->done_item_s / p->done_items : 0;
     double first = -1;
-    for (size_t i = 0; i < p->nthreads; i++) {
+    for (size_t i = 0; p->busy >= p->nthreads && i < p->nthreads; i++) {
         if (p->started_at[i] <= 0)
             continue;
         const double e = now - p->started_at[i], left = mean - e > e ? mean - e : e;
@@ -351,7 +349,7 @@ double pool_estimate_wait(pool *p, const char *client, int with_running)
     ms_mutex_lock(&p->lock);
     double rate = p->busy_s > 0 ? p->done_batches / p->busy_s : 0;
     double ahead = (double)fq_entries_ahead(p->fq, client);
-    int idle = p->busy < p->nthreads && fq_length(p->fq) == 0;
+    int idle = p->busy < p->nthreads && fq_length(p->fq) == 0 && !p->ready;
     const double first = idle || !with_running ? 0 : first_free_s(p, clock_mono_s());
     ms_mutex_unlock(&p->lock);
     return idle ? 0 : first + (rate > 0 ? ahead / rate : 0);
