@@ -730,6 +730,7 @@ typedef struct slow_download {
     atomic_size_t received;
     long status;
     int curl_code;
+    long rate; /* bytes/s the client reads at; 0: 4 MB/s */
 } slow_download;
 
 static size_t count_bytes(char *p, size_t size, size_t n, void *ud)
@@ -762,7 +763,7 @@ static void *download_slowly(void *arg)
     curl_easy_setopt(h, CURLOPT_HTTPHEADER, hdr);
     curl_easy_setopt(h, CURLOPT_WRITEFUNCTION, count_bytes);
     curl_easy_setopt(h, CURLOPT_WRITEDATA, d);
-    curl_easy_setopt(h, CURLOPT_MAX_RECV_SPEED_LARGE, (curl_off_t)(4 << 20)); /* 4 MB/s */
+    curl_easy_setopt(h, CURLOPT_MAX_RECV_SPEED_LARGE, (curl_off_t)(d->rate ? d->rate : 4 << 20));
     curl_easy_setopt(h, CURLOPT_TIMEOUT, 120L);
     d->curl_code = (int)curl_easy_perform(h);
     curl_easy_getinfo(h, CURLINFO_RESPONSE_CODE, &d->status);
@@ -862,14 +863,15 @@ static void test_static_gzip_at_start(void)
 
 /* What docs/server.md promises a slow reader at SIGTERM: --grace from the
  * signal, not from its progress; then the download is cut (the client sees
- * a short body) and the server exits: the ~40 MB compare read at 4 MB/s
- * with --grace 1 is cut, and the stop takes about a second, not ten. */
+ * a short body) and the server exits: the ~40 MB compare read at 1 MB/s
+ * (slow enough that the socket buffers cannot hold the rest) with --grace 1
+ * is cut, and the stop takes about a second, not forty. */
 static void test_shutdown_cuts_slow_download(void)
 {
     test_server s;
     const char *args[] = {"--workers", "2", "--grace", "1", "--quiet", NULL};
     CHECK(server_spawn(&s, binary, args) == 0);
-    slow_download d = {.port = s.port, .body = BIG_COMPARE};
+    slow_download d = {.port = s.port, .body = BIG_COMPARE, .rate = 1 << 20};
     pthread_t t;
     download_begin(&d, &t);
     const double a = http_mono_s();
