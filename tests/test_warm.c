@@ -2,8 +2,8 @@
  * Warm memory over real sockets (server/sched/warm_cache.h): with one
  * worker, the second of two identical 50001-sample simulations gets its
  * series, solver states and reply buffer from the worker's cache (hits on
- * /metrics, no new misses) and faults in far fewer pages than the first,
- * with a byte-identical reply; a reply still being read by a stalled client
+ * /metrics, no new misses) and faults in fewer than a fifth of its reply's
+ * 4 KiB pages, with a byte-identical reply; a reply still being read by a stalled client
  * stays lent (not reused) while the worker serves another request, and
  * comes back when that client goes; the cap holds (--warm-cache), and the
  * documented default is a quarter of the budget over the workers, at most
@@ -52,8 +52,13 @@ static void reuse(int port)
     const char *tw = strstr(warm.body, "\"wall_time_s\""), *tc = strstr(cold.body, "\"wall_time_s\"");
     CHECK(tw && tc && tw - warm.body == tc - cold.body && memcmp(warm.body, cold.body, (size_t)(tc - cold.body)) == 0);
     printf("# warm: minor faults, cold request %ld, warm request %ld\n", cold_faults, warm_faults);
+    /* Without reuse each 4 KiB page of the reply alone is faulted in once
+     * (4000 of them), unless the kernel gives huge pages, which makes the
+     * cold count small too; so the bound is on the warm request itself: a
+     * fifth of the reply's pages, the issue's target ratio. */
+    const long reply_pages = (long)cold.len / 4096;
     if (!TEST_UNDER_SANITIZER) /* shadow memory faults in with the blocks */
-        CHECK(warm_faults * 5 < cold_faults);
+        CHECK(warm_faults * 5 < reply_pages);
     http_reply_free(&cold);
     http_reply_free(&warm);
 }
