@@ -40,7 +40,7 @@ void *bulk_alloc(size_t n)
 
 static bulk_header *header_of(void *p)
 {
-    return (bulk_header *)((char *)p - BULK_HEADER_BYTES);
+    return (bulk_header *)(void *)((char *)p - BULK_HEADER_BYTES); /* the header starts the block */
 }
 
 void *bulk_realloc(void *p, size_t n, size_t keep)
