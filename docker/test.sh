@@ -4,8 +4,12 @@
 # ../shared/container/setup-podman.sh); starts docker/compose.yaml; checks
 # /healthz, simulate and compare through nginx, spreading over replicas, a
 # map split into parallel sub-sweeps reaching several replicas, an async
-# sweep job in Redis polled through nginx, a replica killed under load and
-# started again, and a graceful stop; tears everything down.
+# sweep job in Redis polled through nginx, the edge's headers and JSON
+# errors, the page under the edge's CSP in chromium, a replica that drops
+# its connections (a lost sweep is not resent, a lost simulation is), a
+# replica killed under load and started again, and a graceful stop; with
+# podman, docker/k8s/ under kube play (docker/k8s/podman-play.sh); tears
+# everything down.
 # Prints figures; exits non-zero on the first failed check.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -35,7 +39,8 @@ fi
 echo "# engine: $engine"
 compose+=(-p "$project" -f docker/compose.yaml)
 
-down() { "${compose[@]}" down -t 5 >/dev/null 2>&1 || true; }
+# -v: a fresh Redis each run (the job counts below start from it)
+down() { "${compose[@]}" down -v -t 5 >/dev/null 2>&1 || true; }
 trap 'down; rm -f docker/extra-ca/*.crt' EXIT
 down
 # a TLS-intercepting proxy's CAs, if this host uses one (docker/extra-ca/README.md)
@@ -43,11 +48,14 @@ for crt in /usr/local/share/ca-certificates/*.crt; do
   [ -f "$crt" ] && cp "$crt" docker/extra-ca/
 done
 
+# :latest for compose.yaml, the release (CMakeLists.txt) for docker/k8s/
+version=$(sed -n 's/^project(mecanum_sim VERSION \([0-9.]*\).*/\1/p' CMakeLists.txt)
 t0=$(date +%s)
-"$engine" build "${build_flags[@]}" -q -t mecanum-sim:latest -f docker/Dockerfile . >/dev/null
-"$engine" build "${build_flags[@]}" -q -t mecanum-sim-lb:latest -f docker/nginx.Dockerfile . >/dev/null
-"$engine" build "${build_flags[@]}" -q -t mecanum-sim-redis:latest -f docker/redis.Dockerfile . >/dev/null
-echo "# images built in $(( $(date +%s) - t0 )) s; runtime image: $("$engine" image inspect mecanum-sim:latest --format '{{.Size}}' | awk '{printf "%.0f MB", $1/1e6}')"
+for image in mecanum-sim:Dockerfile mecanum-sim-lb:nginx.Dockerfile mecanum-sim-redis:redis.Dockerfile; do
+  "$engine" build "${build_flags[@]}" -q -t "${image%%:*}:latest" -t "${image%%:*}:$version" -f "docker/${image#*:}" . >/dev/null
+done
+size() { "$engine" image inspect "$1:latest" --format '{{.Size}}' | awk '{printf "%.0f MB", $1/1e6}'; }
+echo "# images built in $(( $(date +%s) - t0 )) s; runtime image: $(size mecanum-sim), load balancer $(size mecanum-sim-lb), Redis $(size mecanum-sim-redis)"
 ok "images build"
 
 "${compose[@]}" up -d >/dev/null 2>&1 || die "compose up"
@@ -132,6 +140,102 @@ result=$(curl -sf -m 10 "$base/api/v1/jobs/$id/result") || die "job result: no a
 case "$result" in *'"grid":{"approximate":[['*) ;; *) die "job result body: ${result:0:100}" ;; esac
 rm -f "$tmp.job"
 ok "a 400-point job through nginx: polled on ${#polled[@]} replicas (${!polled[*]}), result fetched"
+
+# The edge's own answers (docker/nginx.conf): security headers, no version
+# banner, nginx's 413 in the API's JSON error shape
+h=$(curl -s -m 5 -D - -o /dev/null "$base/" | tr -d '\r')
+for want in "Content-Security-Policy: default-src 'none'" 'X-Frame-Options: DENY' \
+            'Referrer-Policy: no-referrer' 'X-Content-Type-Options: nosniff' 'Server: nginx'; do
+  grep -qiF "$want" <<<"$h" || die "the page lacks '$want': $h"
+done
+[ "$(grep -ci '^X-Content-Type-Options:' <<<"$h")" = 1 ] || die "X-Content-Type-Options twice: $h"
+grep -qi '^Server: nginx/' <<<"$h" && die "nginx names its version: $h"
+code=$(head -c 1100000 /dev/zero | tr '\0' ' ' | curl -s -m 10 -o "$tmp.413" -w '%{http_code} %{content_type}' \
+       -H "$json" --data-binary @- "$base/api/v1/simulate") || true
+[ "$code" = '413 application/json' ] && grep -q '^{"error":{"code":"body_too_large","message":"[^"]*"}}$' "$tmp.413" \
+  || die "an oversized body: $code $(head -c 200 "$tmp.413")"
+rm -f "$tmp.413"
+ok "the edge: security headers, no version banner, JSON 413"
+
+# The page passes the edge's CSP in chromium (tests/browser/edge-csp.mjs)
+if [ -x /usr/bin/chromium ] && [ -d tests/browser/node_modules/playwright-core ]; then
+  node tests/browser/edge-csp.mjs "$base" "${ARTIFACT_DIR:-/tmp/mecanum-docker-artifacts}" || die "CSP violations on the page"
+  ok "the page runs under the edge's CSP with no violation (1280 and 390 px)"
+elif [ "${MECANUM_REQUIRE_BROWSER:-0}" = 1 ]; then
+  die "no chromium or tests/browser/node_modules for the CSP check (MECANUM_REQUIRE_BROWSER=1)"
+else
+  echo "# SKIPPED: the CSP check needs /usr/bin/chromium and tests/browser/node_modules"
+fi
+
+# Exactly-once job submission (issue 26).  app3 is replaced by a replica
+# that passes each request to app1, reads app1's whole answer (the job
+# exists) and drops the connection (docker/test-dropper.pl).  nginx must
+# answer such a lost sweep 502 and not resend it (a second job), but still
+# resend a lost simulation.  Jobs are counted in Redis (mecanum:jobs).
+jobs_in_redis() { "$engine" exec "$redis" redis-cli --raw ZCARD mecanum:jobs; }
+app3=$("$engine" ps -q --filter "label=com.docker.compose.project=$project" --filter label=com.docker.compose.service=app3)
+redis=$("$engine" ps -q --filter "label=com.docker.compose.project=$project" --filter label=com.docker.compose.service=redis)
+net=$("$engine" inspect -f '{{range $k, $v := .NetworkSettings.Networks}}{{$k}}{{end}}' "$app3")
+"$engine" stop -t 5 "$app3" >/dev/null
+dropper=$project-dropper
+"$engine" rm -f "$dropper" >/dev/null 2>&1 || true
+"$engine" run -d --name "$dropper" --network "$net" --network-alias app3 --entrypoint perl \
+  -v "$PWD/docker/test-dropper.pl:/dropper.pl:ro" mecanum-sim:latest /dropper.pl app1:8080 >/dev/null
+trap '"$engine" rm -f "$dropper" >/dev/null 2>&1; down; rm -f docker/extra-ca/*.crt' EXIT
+# nginx-start reloads nginx once app3 resolves to the dropper (5 s polls)
+for i in $(seq 1 120); do
+  curl -s -m 5 -o /dev/null "$base/api/v1/models"
+  "$engine" logs "$dropper" 2>/dev/null | grep -q '^relayed GET' && break
+  [ "$i" = 120 ] && die "nginx never routed to the dropping replica"
+  sleep 0.5
+done
+tiny='{"base":{"torques":{"type":"constant","values":[0.1,0,0,0.1]},"t_end":1,"samples":11},"parameters":[{"path":"/torques/values/1","values":[0,0.05]}]}'
+lost_by_dropper() { "$engine" logs "$dropper" 2>/dev/null | grep -c "^dropped POST /api/v1/$1 (upstream $2)" || true; }
+before=$(jobs_in_redis); sent=0; lost=0
+# one POST at a time (each job done before the next: the per-client cap of
+# 4 sweeps) until the dropper has lost one (then it is marked down for 5 s).
+# At most 24 (the jobs kept, 64, must not fill up: ZCARD would stop growing)
+for i in $(seq 1 24); do
+  code=$(curl -s -m 10 -o "$tmp.post" -w '%{http_code}' -H "$json" -H 'Prefer: respond-async' -d "$tiny" "$base/api/v1/sweep") || code=000
+  sent=$((sent + 1))
+  case "$code" in
+    202) id=$(sed -n 's/.*"id":"\([0-9a-f]*\)".*/\1/p' "$tmp.post")
+         for j in $(seq 1 100); do
+           curl -s -m 5 "$base/api/v1/jobs/$id" | grep -q '"status":"done"' && break
+           [ "$j" = 100 ] && die "job $id not done in 10 s"
+           sleep 0.1
+         done ;;
+    502) grep -q '^{"error":{"code":"bad_gateway","message":"[^"]*"}}$' "$tmp.post" || die "502 body: $(cat "$tmp.post")"
+         lost=$((lost + 1)) ;;
+    *) die "async sweep via the dropper: $code $(head -c 200 "$tmp.post")" ;;
+  esac
+  [ "$(lost_by_dropper sweep 202)" -ge 1 ] && break
+  [ "$code" = 502 ] && sleep 0.5
+done
+rm -f "$tmp.post"
+after=$(jobs_in_redis)
+dropped=$(lost_by_dropper sweep 202)
+echo "# exactly-once: $sent async sweeps sent, $dropped lost by the dropping replica, $lost answered 502; jobs in Redis $before -> $after"
+[ "$dropped" = "$lost" ] || die "the replica lost $dropped sweeps' answers, nginx answered $lost of them 502: it resent the others"
+[ "$lost" -ge 1 ] || die "no sweep reached the dropping replica in $sent"
+[ $((after - before)) = "$sent" ] || die "$sent sweeps made $((after - before)) jobs"
+ok "a sweep whose answer was lost is not resent: $sent POSTs made $sent jobs, $lost answered JSON 502"
+sims=0
+until [ "$(lost_by_dropper simulate 200)" -ge 1 ]; do
+  sims=$((sims + 1)); [ "$sims" -le 40 ] || die "no simulation reached the dropping replica"
+  out=$(curl -s -m 10 -w ' %{http_code}' -H "$json" -d "$sim" "$base/api/v1/simulate") || die "simulate via the dropper"
+  [ "${out##* }" = 200 ] || die "simulate via the dropper: ${out: -200}"
+  sleep 0.3
+done
+ok "a simulation whose answer was lost is resent: $sims answered 200"
+"$engine" rm -f "$dropper" >/dev/null
+"$engine" start "$app3" >/dev/null
+for i in $(seq 1 120); do
+  who=$(curl -s -m 5 -D - -o /dev/null "$base/api/v1/models" | tr -d '\r' | sed -n 's/^X-Served-By: //Ip')
+  [ "$who" = app3 ] && break
+  [ "$i" = 120 ] && die "app3 never served again after the dropper left"
+  sleep 0.5
+done
 
 # kill a replica while 4 clients keep sending (until 4 s after the kill,
 # twice nginx's connect timeout); count failures, and time the slowest
