@@ -1,8 +1,13 @@
-# The compose stack's load balancer, from the same base image (no other registry).
+# The compose stack's load balancer, from the same base image (no other
+# registry).  apt's cache (the downloaded .debs, pkgcache.bin and
+# srcpkgcache.bin) is removed in the layer that filled it, or the image
+# keeps it for good.
 FROM debian:bookworm-slim
 RUN apt-get update \
  && DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends nginx-light \
- && rm -rf /var/lib/apt/lists/* /etc/nginx/sites-enabled/* \
+ && apt-get clean \
+ && rm -rf /var/lib/apt/lists/* /var/cache/apt/* /var/cache/debconf/*-old /usr/share/doc/* /usr/share/man/* \
+      /etc/nginx/sites-enabled/* \
  && ln -sf /dev/stdout /var/log/nginx/access.log && ln -sf /dev/stderr /var/log/nginx/error.log
 COPY docker/nginx.conf /etc/nginx/conf.d/mecanum.conf
 COPY docker/nginx-start.sh /usr/local/bin/nginx-start
