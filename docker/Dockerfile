@@ -36,7 +36,8 @@ RUN apt-get update \
       libmicrohttpd12 libcjson1 libhiredis0.14 \
  && apt-get clean \
  && rm -rf /var/lib/apt/lists/* /var/cache/apt/* /var/cache/debconf/*-old /usr/share/doc/* /usr/share/man/* \
- && useradd --system --uid 10001 --no-create-home --shell /usr/sbin/nologin mecanum
+ && groupadd --system --gid 10001 mecanum \
+ && useradd --system --uid 10001 --gid 10001 --no-create-home --shell /usr/sbin/nologin mecanum
 COPY --from=build /stage/usr/local/ /usr/local/
 ENV MECANUM_PORT=8080 \
     MECANUM_BIND=0.0.0.0 \

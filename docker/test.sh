@@ -294,4 +294,12 @@ for id in $ids; do
 done
 ok "stop is graceful: the in-flight request was answered and the replicas exited 0"
 rm -rf "$tmp"
+
+# docker/k8s/ under podman kube play (docker has no kube play)
+if [ "$engine" = podman ]; then
+  down
+  . docker/k8s/podman-play.sh
+else
+  echo "# SKIPPED: docker/k8s/ is played by podman kube play only"
+fi
 echo "docker_test: $pass passed, 0 failed"
