@@ -295,7 +295,11 @@ done
 ok "stop is graceful: the in-flight request was answered and the replicas exited 0"
 rm -rf "$tmp"
 
-# docker/k8s/ under podman kube play (docker has no kube play)
+# docker/k8s/: checked offline (lock-down, release tags, the references of
+# the kinds podman cannot play), then played under podman kube play
+# (docker has none)
+/usr/bin/python3 docker/k8s/check.py "$version" docker/k8s/*.yaml || die "docker/k8s/check.py"
+ok "docker/k8s: every pod locked down, images tagged $version, selectors and ports refer to what exists"
 if [ "$engine" = podman ]; then
   down
   . docker/k8s/podman-play.sh

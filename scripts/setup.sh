@@ -15,6 +15,7 @@ pkgs+=(libhiredis-dev) # --redis (issue 16)
 if [ "$what" = test ] || [ "$what" = hardening ]; then
   pkgs+=(libcurl4-openssl-dev curl chromium)
   pkgs+=(redis-server) # tests/test_redis.c starts its own
+  pkgs+=(python3-yaml) # docker/k8s/check.py (docker/test.sh)
 fi
 if [ "$what" = hardening ]; then
   pkgs+=(clang libclang-rt-14-dev)

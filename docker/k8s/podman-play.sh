@@ -23,28 +23,18 @@
 k8s_t0=$(date +%s)
 k8s_net=mecanum-k8s
 k8s_tmp=$(mktemp -d)
+# everything this made, whichever of it exists (under set -e: || true)
 k8s_down() {
   for f in deployment redis; do
-    [ -f "$k8s_tmp/$f.yaml" ] && podman kube down "$k8s_tmp/$f.yaml" >/dev/null 2>&1
+    [ ! -f "$k8s_tmp/$f.yaml" ] || podman kube down "$k8s_tmp/$f.yaml" >/dev/null 2>&1 || true
   done
-  podman volume rm -f mecanum-redis-data >/dev/null 2>&1
-  podman secret rm mecanum-redis-auth >/dev/null 2>&1
-  podman network rm -f "$k8s_net" >/dev/null 2>&1
+  podman volume rm -f mecanum-redis-data >/dev/null 2>&1 || true
+  podman secret rm mecanum-redis-auth >/dev/null 2>&1 || true
+  podman network rm -f "$k8s_net" >/dev/null 2>&1 || true
   rm -rf "$k8s_tmp"
-  return 0
 }
 trap 'k8s_down; down; rm -f docker/extra-ca/*.crt' EXIT
 k8s_down; k8s_tmp=$(mktemp -d)
-
-# versioned images with a stated pull policy, the release's tag
-images=$(sed -n 's/^ *image: *//p' docker/k8s/*.yaml | sort -u)
-[ -n "$images" ] || die "docker/k8s: no image"
-for image in $images; do
-  [ "${image##*:}" = "$version" ] || die "docker/k8s: $image is not tagged $version (CMakeLists.txt)"
-done
-[ "$(grep -c 'imagePullPolicy: IfNotPresent' docker/k8s/*.yaml | awk -F: '{ n += $2 } END { print n }')" = \
-  "$(grep -c '^ *image:' docker/k8s/*.yaml | awk -F: '{ n += $2 } END { print n }')" ] \
-  || die "docker/k8s: an image without imagePullPolicy"
 
 # the overlay: no ports lists, numbered probe ports, and nothing else
 for f in redis deployment; do
