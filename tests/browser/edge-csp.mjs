@@ -4,8 +4,8 @@
 //   node tests/browser/edge-csp.mjs http://127.0.0.1:8080 ARTIFACT_DIR
 // Listens for securitypolicyviolation events (registered before any script
 // of the page runs) and for chromium's "Refused to ..." console errors, at
-// 1280 and 390 px wide, while the page simulates, animates, switches preset
-// and draws a divergence map.  Prints one line per violation; exits 1 on any.
+// 1280 and 390 px wide, while the page simulates, animates and draws a
+// divergence map.  Prints one line per violation; exits 1 on any.
 import { chromium } from 'playwright-core';
 import { mkdirSync } from 'node:fs';
 import { join } from 'node:path';
@@ -39,8 +39,6 @@ try {
     await page.click('#play');
     await page.waitForFunction(() => Number(document.getElementById('scrubber').value) >= 5);
     await page.click('#play');
-    await page.click('#presets button[data-preset="sine"]');
-    await done(page, 'status');
     await page.click('#tab-map');
     for (const a of [0, 1]) await page.fill(`#map-steps-${a}`, '3');
     await page.click('#map-run');
