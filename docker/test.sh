@@ -17,10 +17,12 @@ project=mecanum-e2e
 base=http://127.0.0.1:8080
 pass=0
 ok() { pass=$((pass + 1)); echo "ok - $*"; }
-# on failure: what each container of the stack last logged, for the CI log
+# on failure: what each container of the stack (the dropper and the kube play
+# pods) last logged, for the CI log
 die() {
   echo "FAIL: $*" >&2
-  for c in $("$engine" ps -aq --filter "label=com.docker.compose.project=$project" 2>/dev/null); do
+  for c in $("$engine" ps -aq --filter "label=com.docker.compose.project=$project" 2>/dev/null) \
+           $("$engine" ps -aq --filter "name=^(mecanum-(sim|redis)-pod-[0-9]+-|$project-dropper$)" 2>/dev/null); do
     echo "--- $("$engine" inspect -f '{{.Name}}' "$c"), last 30 lines:" >&2
     "$engine" logs -t "$c" 2>&1 | tail -30 >&2
   done
