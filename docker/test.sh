@@ -174,7 +174,14 @@ fi
 # exists) and drops the connection (docker/test-dropper.pl).  nginx must
 # answer such a lost sweep 502 and not resend it (a second job), but still
 # resend a lost simulation.  Jobs are counted in Redis (mecanum:jobs).
-jobs_in_redis() { "$engine" exec "$redis" redis-cli --raw ZCARD mecanum:jobs; }
+# (with the stack's password file where Redis has one)
+jobs_in_redis() {
+  local n
+  n=$("$engine" exec "$redis" sh -c 'f=/run/secrets/redis-password
+    [ -r "$f" ] && export REDISCLI_AUTH="$(head -n 1 "$f")"; redis-cli --raw ZCARD mecanum:jobs' 2>&1)
+  case "$n" in '' | *[!0-9]*) die "ZCARD mecanum:jobs: $n" ;; esac
+  echo "$n"
+}
 app3=$("$engine" ps -q --filter "label=com.docker.compose.project=$project" --filter label=com.docker.compose.service=app3)
 redis=$("$engine" ps -q --filter "label=com.docker.compose.project=$project" --filter label=com.docker.compose.service=redis)
 net=$("$engine" inspect -f '{{range $k, $v := .NetworkSettings.Networks}}{{$k}}{{end}}' "$app3")
