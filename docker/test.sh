@@ -173,8 +173,8 @@ fi
 # that passes each request to app1, reads app1's whole answer (the job
 # exists) and drops the connection (docker/test-dropper.pl).  nginx must
 # answer such a lost sweep 502 and not resend it (a second job), but still
-# resend a lost simulation.  Jobs are counted in Redis (mecanum:jobs).
-# (with the stack's password file where Redis has one)
+# resend a lost simulation.  Jobs are counted in Redis's mecanum:jobs, the
+# list every replica shares (with the stack's password file where it has one).
 jobs_in_redis() {
   local n
   n=$("$engine" exec "$redis" sh -c 'f=/run/secrets/redis-password

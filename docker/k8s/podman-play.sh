@@ -90,7 +90,8 @@ r=mecanum-redis-pod-0-redis
 out=$(podman exec "$r" sh -c 'unset REDISCLI_AUTH; redis-cli -h "$(hostname -i)" ping' 2>&1) || true
 case "$out" in NOAUTH*) ;; *) die "kube: Redis without the password answered: $out" ;; esac
 podman exec "$r" redis-cli --raw config get protected-mode | grep -qx yes || die "kube: Redis without protected mode"
-ok "kube: Redis refuses a client without the password, protected mode on"
+podman exec "$r" redis-cli --raw config get maxmemory | grep -qx 268435456 || die "kube: Redis without maxmemory 256mb"
+ok "kube: Redis refuses a client without the password, protected mode on, maxmemory 256 MB"
 
 page=$(curl -sf -m 5 "$app0/") || die "kube: page"
 case "$page" in *'Mecanum robot explorer'*) ;; *) die "kube: page body ${page:0:100}" ;; esac

@@ -64,11 +64,14 @@ spec:
           # command line.  --protected-mode yes: with a password set it
           # admits every address that knows it, and none without.  Bound to
           # the pod's own interfaces (loopback and the pod's address).
+          # maxmemory below the container's limit, noeviction: a full Redis
+          # refuses writes rather than being OOM-killed or dropping keys.
           command: ["/bin/sh", "-c"]
           args:
             - |
               exec redis-server - --bind 0.0.0.0 --protected-mode yes --dir /data \
-                --appendonly yes --appendfsync everysec --save "" <<EOF
+                --appendonly yes --appendfsync everysec --save "" \
+                --maxmemory 256mb --maxmemory-policy noeviction <<EOF
               requirepass $REDIS_PASSWORD
               EOF
           env:
