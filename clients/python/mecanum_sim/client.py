@@ -99,7 +99,7 @@ class Client:
         hdrs = dict(headers or {})
         if body is not None:
             hdrs["Content-Type"] = "application/json"
-        start = time.monotonic()
+        waited = 0.0
         for attempt in range(1, 1000):
             reply = transport.send(method, self.url + path, body, hdrs, self.timeout)
             if reply.status in ok:
@@ -108,11 +108,13 @@ class Client:
                 raise transport.error_of(reply)
             err = transport.error_of(reply, RetryBudgetExceeded)
             wait = err.retry_after if err.retry_after is not None else min(2.0 ** (attempt - 1), 16.0)
-            left = self.max_wait - (time.monotonic() - start)
+            left = self.max_wait - waited
             if wait > left:
                 raise err
             # a little later than asked, so that clients refused together do not return together
-            self._sleep(min(wait * (1 + 0.1 * random.random()), left))
+            wait = min(wait * (1 + 0.1 * random.random()), left)
+            self._sleep(wait)
+            waited += wait
         raise TransportError(f"{method} {path}: refused 1000 times")
 
 
