@@ -16,6 +16,8 @@ if [ "$what" = test ] || [ "$what" = hardening ]; then
   pkgs+=(libcurl4-openssl-dev curl chromium)
   pkgs+=(redis-server) # tests/test_redis.c starts its own
   pkgs+=(python3-yaml) # docker/k8s/check.py (docker/test.sh)
+  # the Python client's tests and its example notebook (clients/python)
+  pkgs+=(python3 python3-numpy python3-pandas python3-matplotlib jupyter-nbconvert python3-ipykernel)
 fi
 if [ "$what" = hardening ]; then
   pkgs+=(clang libclang-rt-14-dev)
