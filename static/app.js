@@ -18,6 +18,7 @@ import { initDriveForm } from './drive.js';
 import { runScenario, markStale } from './compare.js';
 import { initAnimation } from './animation.js';
 import { initSharing } from './sharing.js';
+import { initCopyRequest } from './copy_request.js';
 import { initScenarioFiles } from './scenario_files.js';
 import { loadPresets, selectPreset } from './presets.js';
 import { linkNote, openScenarioLink } from './links.js';
@@ -43,6 +44,7 @@ async function init() {
   $('scenario').addEventListener('submit', (e) => { e.preventDefault(); app.presetId = null; runScenario(); });
   initAnimation();
   initSharing();
+  initCopyRequest();
   initScenarioFiles();
   await loadPresets();
   // a second shared link pasted into this tab changes only the #... part

@@ -13,6 +13,7 @@ import { setStatus } from './status.js';
 import { showResults } from './results.js';
 import { runErrors } from './run_errors.js';
 import { showPrintScenario } from './print.js';
+import { clearCopied } from './copy_request.js';
 
 // Plots that no longer show the form's scenario say so.
 export function markStale(why) {
@@ -60,7 +61,8 @@ export async function runScenario() {
   $('run').disabled = true;
   try {
     const [path, body] = endpointFor(req);
-    const resp = await post(path, toJSON(body));
+    const sent = { path, body: toJSON(body) };
+    const resp = await post(path, sent.body);
     if (!resp.ok) {
       const e = await errorOf(resp);
       // the step cap: at t_end for torques, at the method for a (stiff) drive
@@ -78,8 +80,9 @@ export async function runScenario() {
     // latest, which a failed run leaves next to the old plots
     // the solver's error in the gaps, from a second, looser solve (run_errors.js)
     result.errors = await runErrors(req, result);
-    app.response = result; app.shownRequest = req; app.shownLink = location.href; app.shownPresetId = app.presetId;
+    app.response = result; app.shownRequest = req; app.shownSent = sent; app.shownLink = location.href; app.shownPresetId = app.presetId;
     showResults(result);
+    clearCopied();
     showPrintScenario(req, result);
     clearStale();
     const n = Object.keys(result.runs).length;
