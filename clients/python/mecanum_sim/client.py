@@ -51,14 +51,15 @@ class Client:
         divergence.  Returns a Comparison."""
         return Comparison(self._call("POST", "/api/v1/compare", _body(request, fields)).json())
 
-    def sweep(self, request=None, job=None, wait=True, progress=True, poll=0.25, **fields):
+    def sweep(self, request=None, job=None, wait=True, progress=True, poll=0.25, timeout=None, **fields):
         """POST /api/v1/sweep: a divergence map.
 
         job: True sends ``Prefer: respond-async`` (a job even when small);
         None lets the server choose (large sweeps become jobs).  A job is
         waited for with a progress display (``progress``: True, False or a
         callable given each status dict) and its result returned; with
-        wait=False the Job itself is returned.  Interrupting the wait
+        wait=False the Job itself is returned.  timeout (s) bounds the
+        wait: TimeoutError, and the job goes on.  Interrupting the wait
         (Ctrl-C, a notebook's stop button) cancels the job on the server.
         Returns a SweepResult (or a Job)."""
         headers = {"Prefer": "respond-async"} if job else {}
@@ -66,7 +67,7 @@ class Client:
         if reply.status == 200:
             return SweepResult(reply.json())
         j = Job(self, reply.json()["id"], reply.header("Location"))
-        return j.wait(progress=progress, poll=poll) if wait else j
+        return j.wait(progress=progress, poll=poll, timeout=timeout) if wait else j
 
     def job(self, job_id):
         """A sweep job by id (e.g. one submitted with wait=False earlier)."""

@@ -72,7 +72,8 @@ def raw(method, url, body=None, headers=None):
 
 class FakeServer:
     """Answers from a script of (status, headers, body bytes) replies, one
-    per request; when the script is used up, forwards to ``upstream``.
+    per request (None: forward that one); when the script is used up,
+    forwards every request to ``upstream``.
     ``seen`` records (method, path, headers) of every request."""
 
     def __init__(self, script, upstream=None):
@@ -87,10 +88,10 @@ class FakeServer:
                 n = int(self.headers.get("Content-Length") or 0)
                 body = self.rfile.read(n) if n else None
                 fake.seen.append((self.command, self.path, dict(self.headers)))
-                if fake.script:
-                    status, headers, out = fake.script.pop(0)
-                else:
-                    status, headers, out = fake._forward(self.command, self.path, body, self.headers)
+                step = fake.script.pop(0) if fake.script else None
+                if step is None:
+                    step = fake._forward(self.command, self.path, body, self.headers)
+                status, headers, out = step
                 self.send_response(status)
                 for k, v in headers.items():
                     self.send_header(k, v)

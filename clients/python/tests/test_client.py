@@ -192,6 +192,9 @@ class ClientTest(unittest.TestCase):
         big["base"].update(t_end=60, samples=2001)
         big["parameters"][0]["steps"] = big["parameters"][1]["steps"] = 60  # 3600 long runs
         job = self.client.sweep(big, job=True, wait=False)
+        with self.assertRaises(TimeoutError):  # 3600 runs do not end in no time
+            job.wait(progress=False, timeout=0)
+        self.assertIn(raw("GET", self.url + job.location)[2]["status"], ("queued", "running"))
         job.cancel()
         with self.assertRaises(mecanum_sim.JobFailed) as e:
             job.wait(progress=False, poll=0.05)
@@ -303,7 +306,7 @@ class RefusalTest(unittest.TestCase):
         self.assertEqual(as_list(run["x"]), ref["series"]["x"])
         self.assertEqual([s[:2] for s in fake.seen], [("POST", "/api/v1/simulate")] * 2)
 
-    def test_429_and_job_polls_retry_too(self):
+    def test_429_and_too_many_sweeps_are_waited(self):
         fake = self.fake([json_error(429, "too_many_requests", "slow down", retry_after=2),
                           json_error(503, "too_many_sweeps", "4 sweeps running", retry_after=3)])
         s = self.client(fake, max_wait=10).sweep(SWEEP)
@@ -311,6 +314,16 @@ class RefusalTest(unittest.TestCase):
         self.assertTrue(2.0 <= self.slept[0] <= 2.2 and 3.0 <= self.slept[1] <= 3.3, self.slept)
         ref = raw("POST", self.server.url + "/api/v1/sweep", SWEEP)[2]
         self.assertEqual(as_list(s.grid["approximate"]), ref["grid"]["approximate"])
+
+    def test_a_job_poll_refused_is_waited(self):
+        # the job is made on the real server; its first poll gets Redis's 503
+        fake = self.fake([None, json_error(503, "queue_unavailable", "redis is reconnecting", retry_after=1)])
+        s = self.client(fake, max_wait=10).sweep(SWEEP, job=True, progress=False, poll=0.05)
+        self.assertEqual([m for m, _, _ in fake.seen[:2]], ["POST", "GET"])
+        self.assertRegex(fake.seen[1][1], r"^/api/v1/jobs/[0-9a-f]{32}$")
+        self.assertTrue(1.0 <= self.slept[0] <= 1.1, self.slept)
+        ref = raw("POST", self.server.url + "/api/v1/sweep", SWEEP)[2]
+        self.assertEqual(as_list(s.error["approximate"]), ref["error"]["approximate"])
 
     def test_retry_after_beyond_the_budget_raises_at_once(self):
         fake = self.fake([json_error(503, "busy", "all workers busy", retry_after=30)])
