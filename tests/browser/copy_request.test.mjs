@@ -55,6 +55,25 @@ async function checkCopies(page, posts, path) {
   assert.deepEqual(JSON.parse(out[1]), JSON.parse(sent.body));
 }
 
+// Values no preset sends (booleans, null, quotes, non-ASCII, empty
+// containers) survive both copies: the shell passes the body through
+// unchanged, and Python reads the literal back to the same JSON.
+async function checkQuoting(page) {
+  const tricky = { models: ['exact'], on: true, off: false, none: null, s: 'it\'s "q" \\ é ✓ $HOME `x`',
+    n: [1e-10, -0, 1.5e300, 2001, 0.1], nested: { a: [[1, 2], []], b: {} } };
+  const body = JSON.stringify(tricky);
+  const [curl, script] = await page.evaluate(async (b) => {
+    const m = await import('/copy_request.js');
+    return [m.curlCommand('http://h', '/api/v1/compare', b), m.pythonScript('http://h', '/api/v1/compare', b)];
+  }, body);
+  // curl's arguments as the shell hands them over, one per line
+  const args = (await run('bash', ['-c', `curl() { printf '%s\\n' "$@"; }; ${curl}`])).stdout.split('\n');
+  assert.deepEqual(args.slice(0, 6), ['-s', '-H', 'Content-Type: application/json', '--data-binary', body, 'http://h/api/v1/compare']);
+  const py = `${script.replace(/^result = .*$/m, '')}\nimport json\nprint(json.dumps(request))\n`;
+  const out = (await run('/usr/bin/python3', ['-c', py], { env: { ...process.env, PYTHONPATH: CLIENT } })).stdout;
+  assert.deepEqual(JSON.parse(out), JSON.parse(body));
+}
+
 for (const width of [390, 1280]) {
   test(`copy as curl and as Python at ${width} px: the page's request, the page's reply`, async () => {
     const posts = [];
@@ -82,6 +101,7 @@ for (const width of [390, 1280]) {
     await waitDone(page);
     assert.equal(await page.isHidden('#copy-text'), true, 'a new run hides the old copy');
     await checkCopies(page, posts, '/api/v1/simulate');
+    if (width === 1280) await checkQuoting(page);
     assert.deepEqual(problems, []);
     await context.close();
   });

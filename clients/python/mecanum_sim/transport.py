@@ -2,6 +2,7 @@
 understood, every status returned to the caller rather than raised."""
 import email.utils
 import gzip
+import http.client
 import json
 import socket
 import time
@@ -50,8 +51,8 @@ def send(method, url, body=None, headers=None, timeout=60.0):
         if isinstance(e.reason, (socket.timeout, TimeoutError)):
             raise RequestTimeout(f"{method} {url}: no reply within {timeout} s") from e
         raise TransportError(f"{method} {url}: {e.reason}") from e
-    except (ConnectionError, OSError) as e:
-        raise TransportError(f"{method} {url}: {e}") from e
+    except (ConnectionError, OSError, http.client.HTTPException) as e:  # reset, cut short
+        raise TransportError(f"{method} {url}: {e!r}") from e
 
 
 def _reply(status, headers, data):
