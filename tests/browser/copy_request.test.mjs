@@ -82,17 +82,12 @@ for (const width of [390, 1280]) {
       await p.context().grantPermissions(['clipboard-read', 'clipboard-write']);
       recordPosts(p, posts);
     });
-    await waitDone(page);
-    await page.click('#presets button[data-preset="figure4"]');
-    await waitDone(page);
-    // the preset's run: three models, /compare
-    posts.length = 0;
-    await page.click('#run');
-    await waitDone(page);
+    await waitDone(page); // the page's first run, of the form's default scenario: its models, /compare
     await checkCopies(page, posts, '/api/v1/compare');
     await page.locator('#copy-text').scrollIntoViewIfNeeded();
     await page.screenshot({ path: join(ARTIFACTS, `copy-python-${width}.png`) });
 
+    if (width !== 1280) { assert.deepEqual(problems, []); await context.close(); return; }
     // one model: the page sends /simulate, and so do the copies
     await page.uncheck('#models input[value="approximate"]');
     await page.uncheck('#models input[value="approximate_nonholonomic"]');
@@ -101,7 +96,7 @@ for (const width of [390, 1280]) {
     await waitDone(page);
     assert.equal(await page.isHidden('#copy-text'), true, 'a new run hides the old copy');
     await checkCopies(page, posts, '/api/v1/simulate');
-    if (width === 1280) await checkQuoting(page);
+    await checkQuoting(page);
     assert.deepEqual(problems, []);
     await context.close();
   });

@@ -5,7 +5,7 @@ import time
 import urllib.parse
 
 from . import transport
-from .errors import ApiError, JobFailed, RetryBudgetExceeded, TransportError
+from .errors import JobFailed, MecanumError, RetryBudgetExceeded
 from .progress import progress_for
 from .results import Comparison, Run, SweepResult
 
@@ -27,6 +27,9 @@ class Client:
         (503 busy/too_many_sweeps/queue_unavailable, 429): each wait is the
         server's Retry-After (1, 2, 4... s without one); a refusal whose
         Retry-After would pass this budget raises RetryBudgetExceeded at once.
+
+    A Client holds no connection or state besides these settings: one may
+    be shared by threads.
     """
 
     def __init__(self, url="http://localhost:8080", timeout=120.0, max_wait=60.0, sleep=time.sleep):
@@ -100,8 +103,9 @@ class Client:
         hdrs = dict(headers or {})
         if body is not None:
             hdrs["Content-Type"] = "application/json"
-        waited = 0.0
-        for attempt in range(1, 1000):
+        waited, attempt = 0.0, 0
+        while True:  # ends: every refusal adds at least 0.1 s to waited, bounded by max_wait
+            attempt += 1
             reply = transport.send(method, self.url + path, body, hdrs, self.timeout)
             if reply.status in ok:
                 return reply
@@ -109,6 +113,7 @@ class Client:
                 raise transport.error_of(reply)
             err = transport.error_of(reply, RetryBudgetExceeded)
             wait = err.retry_after if err.retry_after is not None else min(2.0 ** (attempt - 1), 16.0)
+            wait = max(wait, 0.1)  # "Retry-After: 0" must not make a busy loop
             left = self.max_wait - waited
             if wait > left:
                 raise err
@@ -116,7 +121,6 @@ class Client:
             wait = min(wait * (1 + 0.1 * random.random()), left)
             self._sleep(wait)
             waited += wait
-        raise TransportError(f"{method} {path}: refused 1000 times")
 
 
 class Job:
@@ -162,7 +166,10 @@ class Job:
                 self.client._sleep(poll)
                 poll = min(poll * 1.5, 2.0)
         except KeyboardInterrupt:
-            self.cancel()
+            try:
+                self.cancel()
+            except MecanumError:  # the interrupt is what the caller must see
+                pass
             raise
         finally:
             bar.close()

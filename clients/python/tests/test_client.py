@@ -346,6 +346,14 @@ class RefusalTest(unittest.TestCase):
         self.client(fake, max_wait=30).simulate(FIGURE4)
         self.assertEqual([round(s) for s in self.slept], [1, 2, 4])
 
+    def test_retry_after_zero_is_not_a_busy_loop(self):
+        fake = self.fake([json_error(503, "busy", "b", retry_after=0)] * 100)
+        with self.assertRaises(mecanum_sim.RetryBudgetExceeded):
+            self.client(fake, max_wait=1).simulate(FIGURE4)
+        # at least 0.1 s a wait (+ up to 10 %): about 10 tries in 1 s, never 100
+        self.assertLessEqual(len(fake.seen), 11)
+        self.assertGreaterEqual(len(fake.seen), 9)
+
     def test_an_http_date_retry_after(self):
         now = 1_700_000_000.0
         date = time.strftime("%a, %d %b %Y %H:%M:%S GMT", time.gmtime(now + 7))
