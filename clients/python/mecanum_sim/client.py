@@ -89,12 +89,15 @@ class Client:
         raise KeyError(f"no preset {preset_id!r} on {self.url}")
 
     def models(self):
+        """GET /api/v1/models: the models' names, descriptions and equation numbers."""
         return self._call("GET", "/api/v1/models").json()
 
     def limits(self):
+        """GET /api/v1/limits: this server's request, solver and sweep limits."""
         return self._call("GET", "/api/v1/limits").json()
 
     def queue(self):
+        """GET /api/v1/queue: requests waiting and running, and the expected wait."""
         return self._call("GET", "/api/v1/queue").json()
 
     # --- one call, with the waits for a busy server -----------------------
