@@ -70,7 +70,7 @@ int gzip_compress(const void *in, size_t n, int level, char **out, size_t *out_l
     size_t len = z.total_out;
     deflateEnd(&z);
     if (rc != Z_STREAM_END) {
-        free(buf);
+        bulk_free(buf);
         return -EIO;
     }
     *out = buf;
