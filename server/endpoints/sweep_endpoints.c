@@ -89,7 +89,6 @@ static void sweep_start_work(pool_item *item)
                : sweep_jobs_submit(s->sweeps, &sw, rs->client.text, rs->t0, on_sweep_done, rs, &rs->cancel, NULL);
     if (rc != 0) {
         sweep_free(&sw);
-        metrics_count_rejected();
         if (rc == -EPIPE)
             api_error_set(&err, 503, "shutting_down", NULL, "the server is shutting down");
         else if (rc == -EDQUOT)
@@ -104,6 +103,8 @@ static void sweep_start_work(pool_item *item)
                           "the server runs as many sweeps (or keeps as many unfinished jobs) as it may; retry later");
         else
             api_error_set(&err, 500, "internal", NULL, "cannot start the sweep");
+        if (err.status == 503)
+            metrics_count_rejected();
         char retry[16];
         snprintf(retry, sizeof retry, "%u", rc == -EPIPE ? 5 : rc == -ENOTCONN ? 2 : retry_after_s(rs));
         set_error_resp(rs, &err, err.status == 503 ? retry : NULL);

@@ -9,8 +9,10 @@ static const char *const ep_names[EP_COUNT] = {
     "simulate", "compare", "sweep", "jobs", "models", "presets", "limits", "openapi",
     "healthz", "readyz", "metrics", "static", "other", "queue",
 };
+/* Every status the server's handlers send (api/openapi.json); any other is
+ * counted as status="other" */
 static const int statuses[] = {200, 202, 204, 304, 400, 404, 405, 409, 413, 414,
-                               415, 422, 431, 499, 500, 503, 504};
+                               415, 422, 431, 499, 500, 501, 503, 504};
 #define NSTATUS (sizeof statuses / sizeof statuses[0])
 /* Simulation wall-time buckets, seconds. */
 static const double buckets[] = {0.001, 0.0025, 0.005, 0.01, 0.025, 0.05, 0.1,
@@ -80,7 +82,9 @@ static void write_build_info(outbuf *b)
 
 void metrics_write(outbuf *b, unsigned long queued, unsigned long busy, unsigned long workers)
 {
-    outbuf_puts(b, "# HELP mecanum_http_requests_total HTTP requests by endpoint and status.\n"
+    outbuf_puts(b, "# HELP mecanum_http_requests_total HTTP requests by endpoint and status; one refused before "
+                   "routing (a malformed or ambiguous head, a transfer coding, an address over its connection cap) "
+                   "counts as endpoint=\"other\".\n"
                    "# TYPE mecanum_http_requests_total counter\n");
     for (int e = 0; e < EP_COUNT; e++)
         for (size_t s = 0; s <= NSTATUS; s++) {
@@ -112,7 +116,10 @@ void metrics_write(outbuf *b, unsigned long queued, unsigned long busy, unsigned
                   "# HELP mecanum_solver_steps_total Integrator steps taken.\n"
                   "# TYPE mecanum_solver_steps_total counter\n"
                   "mecanum_solver_steps_total %llu\n"
-                  "# HELP mecanum_rejected_total Requests refused with 503 because the queue was full.\n"
+                  "# HELP mecanum_rejected_total Requests and sweeps refused with 503 before any work started: queue full, "
+                  "over the memory budget, past their deadline in the queue, this client's queue or sweep cap, "
+                  "too many sweeps, Redis unreachable, shutting down (not too_many_connections: "
+                  "mecanum_connections_closed_total).\n"
                   "# TYPE mecanum_rejected_total counter\n"
                   "mecanum_rejected_total %llu\n"
                   "# HELP mecanum_requests_abandoned_total Requests whose client hung up while they "
