@@ -216,6 +216,10 @@ add_executable(test_strict_http test_strict_http.c http_client.c)
 target_link_libraries(test_strict_http PRIVATE mecanum_api CURL::libcurl)
 add_test(NAME test_strict_http COMMAND test_strict_http $<TARGET_FILE:mecanum-server>)
 set_tests_properties(test_strict_http PROPERTIES TIMEOUT 120)
+add_executable(test_http_details test_http_details.c http_client.c)
+target_link_libraries(test_http_details PRIVATE mecanum_api CURL::libcurl ZLIB::ZLIB)
+add_test(NAME test_http_details COMMAND test_http_details $<TARGET_FILE:mecanum-server> ${CMAKE_SOURCE_DIR})
+set_tests_properties(test_http_details PROPERTIES TIMEOUT 120)
 
 # Deadlines from arrival and the queue's expected wait over HTTP (issue 23, defects 5 and 7).
 add_executable(test_estimates test_estimates.c http_client.c)

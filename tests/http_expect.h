@@ -7,13 +7,16 @@
 #define MECANUM_HTTP_EXPECT_H
 
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include "check.h"
 #include "http_client.h"
 
 /* Sends the request; checks the status and, unless code is NULL, the JSON
- * error code.  Prints what came instead.  Returns 1 if both matched. */
+ * error code, and that a 503 says when to retry (a Retry-After of at least
+ * 1 s: README, every 503 carries one).  Prints what came instead.  Returns
+ * 1 if all matched. */
 static inline int expect_reply(int port, const char *method, const char *path, const char *body,
                                const char *const *headers, long status, const char *code)
 {
@@ -26,7 +29,11 @@ static inline int expect_reply(int port, const char *method, const char *path, c
     }
     char got[64];
     http_error_code(&r, got, sizeof got);
-    const int ok = r.status == status && (!code || strcmp(got, code) == 0);
+    char retry[16] = "";
+    const int retry_ok = r.status != 503 || (http_header(&r, "Retry-After", retry, sizeof retry) == 0 && atoi(retry) >= 1);
+    const int ok = r.status == status && (!code || strcmp(got, code) == 0) && retry_ok;
+    if (!retry_ok)
+        fprintf(stderr, "%s %s: a 503 without a Retry-After of 1 s or more\n", method, path);
     if (!ok)
         fprintf(stderr, "%s %s: got %ld %s, want %ld %s: %.200s\n", method, path, r.status, got, status,
                 code ? code : "(any code)", r.body);

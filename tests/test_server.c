@@ -692,7 +692,8 @@ static void test_graceful_shutdown(void)
 
 /* A request that arrives after the stop began, on a connection opened
  * before (keep-alive), is refused 503 shutting_down, not queued behind the
- * closing pool; the in-flight one is still answered; exit 0. */
+ * closing pool; the in-flight one is still answered; exit 0.  /readyz,
+ * once the stop began, answers 503 with Retry-After like every 503. */
 static void test_shutdown_late_request(void)
 {
     test_server s;
@@ -710,7 +711,7 @@ static void test_shutdown_late_request(void)
     int st = 200;
     for (int i = 0; i < 10000 && st == 200; i++) /* until the stop has begun (step 1) */
         st = raw_send_all(fd, ready, strlen(ready)) == 0 ? raw_read_reply(fd, 10, reply, sizeof reply) : 0;
-    CHECK(st == 503);
+    CHECK(st == 503 && strcasestr(reply, "\r\nRetry-After: 5\r\n")); /* as every 503 (issue 26) */
     char post[512];
     int n = snprintf(post, sizeof post, "POST /api/v1/simulate HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\n"
                      "Content-Length: %zu\r\n\r\n%s", strlen(FIG4_ONE), FIG4_ONE);

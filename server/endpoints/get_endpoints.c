@@ -10,6 +10,7 @@
 #include "api/catalog.h"
 #include "base/compress.h"
 #include "model/bulk.h"
+#include "doc_replies.h"
 #include "openapi_doc.h"
 #include "process_metrics.h"
 #include "http/replies.h"
@@ -31,13 +32,19 @@ enum MHD_Result serve_static(request_state *rs, const char *url)
                                      header(rs, MHD_HTTP_HEADER_IF_MODIFIED_SINCE)) ? 304 : 200;
     char *gz = NULL;
     size_t gz_len = 0;
-    if (status == 200 && f.compressible && accepts_gzip(header(rs, MHD_HTTP_HEADER_ACCEPT_ENCODING)))
+    const int gzip = f.compressible && accepts_gzip(header(rs, MHD_HTTP_HEADER_ACCEPT_ENCODING));
+    if (status == 200 && gzip)
         static_gzip(&f, &gz, &gz_len); /* on failure gz stays NULL: send it plain */
     struct MHD_Response *r;
-    if (status == 304 || gz) {
+    if (status == 304) {
         close(f.fd);
-        r = gz ? MHD_create_response_from_buffer_with_free_callback(gz_len, gz, bulk_free)
-               : MHD_create_response_from_buffer(0, (void *)"", MHD_RESPMEM_PERSISTENT);
+        size_t len_of_200 = (size_t)f.size;
+        if (gzip && static_gzip_size(&f, &gz_len) == 0)
+            len_of_200 = gz_len;
+        r = reply_not_modified(len_of_200);
+    } else if (gz) {
+        close(f.fd);
+        r = MHD_create_response_from_buffer_with_free_callback(gz_len, gz, bulk_free);
     } else {
         r = MHD_create_response_from_fd((uint64_t)f.size, f.fd);
     }
@@ -87,19 +94,19 @@ enum MHD_Result serve_get(request_state *rs, metrics_endpoint ep)
     case EP_MODELS:
         api_write_models(&b);
         return send_buf(rs, 200, "application/json", &b, NULL, NULL);
-    case EP_PRESETS:
+    case EP_PRESETS: /* read from the folder each time: a teacher may add a file */
         api_write_presets(&b, s->cfg.presets_dir, &s->cfg.limits, s->cfg.quiet ? NULL : stderr);
-        return send_buf(rs, 200, "application/json", &b, NULL, NULL);
+        return serve_cached_doc(rs, &s->presets_doc, &b, "application/json");
     case EP_OPENAPI:
         outbuf_append(&b, openapi_json, openapi_json_len);
-        return send_buf(rs, 200, "application/json", &b, NULL, NULL);
+        return serve_cached_doc(rs, &s->openapi_doc, &b, "application/json");
     case EP_HEALTHZ:
         outbuf_puts(&b, "{\"status\":\"ok\"}");
         return send_buf(rs, 200, "application/json", &b, NULL, NULL);
     case EP_READYZ:
         if (atomic_load(&s->shutting_down)) {
             outbuf_free(&b);
-            return send_error(rs, 503, "shutting_down", "the server is shutting down", NULL, NULL);
+            return send_error(rs, 503, "shutting_down", "the server is shutting down", "Retry-After", "5");
         }
         outbuf_puts(&b, "{\"status\":\"ready\"}");
         return send_buf(rs, 200, "application/json", &b, NULL, NULL);

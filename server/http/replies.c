@@ -95,7 +95,7 @@ static void free_tracked(void *cls)
     free(t);
 }
 
-static struct MHD_Response *create_response(request_state *rs, char *body, size_t len)
+struct MHD_Response *reply_create(request_state *rs, char *body, size_t len)
 {
     if (len < TRACKED_MIN || !rs->track || strcmp(rs->method, MHD_HTTP_METHOD_HEAD) == 0)
         return MHD_create_response_from_buffer_with_free_callback(len, body, bulk_free);
@@ -114,7 +114,7 @@ static struct MHD_Response *create_response(request_state *rs, char *body, size_
 enum MHD_Result send_owned(request_state *rs, int status, const char *type, char *body, size_t len,
                            const char *extra_name, const char *extra_value)
 {
-    struct MHD_Response *r = create_response(rs, body, len);
+    struct MHD_Response *r = reply_create(rs, body, len);
     if (!r) {
         bulk_free(body);
         return MHD_NO;
@@ -124,10 +124,27 @@ enum MHD_Result send_owned(request_state *rs, int status, const char *type, char
         MHD_add_response_header(r, MHD_HTTP_HEADER_CACHE_CONTROL, "no-store");
     if (extra_name)
         MHD_add_response_header(r, extra_name, extra_value);
+    if (status == 503 && !(extra_name && strcasecmp(extra_name, "Retry-After") == 0))
+        MHD_add_response_header(r, "Retry-After", RETRY_AFTER_DEFAULT_S);
     response_gzip_headers(rs, r);
     rs->status = status;
     rs->bytes = len;
     return reply_queue(rs, (unsigned)status, r);
+}
+
+/* A 304 is never read: MHD sends no body for it (RFC 9110 15.4.5). */
+static ssize_t read_nothing(void *cls, uint64_t pos, char *buf, size_t max)
+{
+    (void)cls;
+    (void)pos;
+    (void)buf;
+    (void)max;
+    return MHD_CONTENT_READER_END_WITH_ERROR;
+}
+
+struct MHD_Response *reply_not_modified(uint64_t len_of_200)
+{
+    return MHD_create_response_from_callback(len_of_200, 4096, read_nothing, NULL, NULL);
 }
 
 enum MHD_Result send_buf(request_state *rs, int status, const char *type, outbuf *b,

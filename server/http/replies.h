@@ -1,7 +1,7 @@
 /*
  * replies.h - queueing a response on MHD's thread: the common headers
- * (type, X-Served-By, nosniff, CORS, no-store for the API) and the JSON
- * error body.  Every function records rs->status and rs->bytes for the
+ * (type, X-Served-By, nosniff, CORS, no-store for the API, Retry-After on
+ * every 503) and the JSON error body.  Every function records rs->status and rs->bytes for the
  * access log and the metrics, and must run on MHD's thread with the
  * connection not suspended.
  *
@@ -28,6 +28,27 @@ enum MHD_Result reply_queue(request_state *rs, unsigned status, struct MHD_Respo
 enum MHD_Result reply_send_deferred(request_state *rs);
 /* Frees a kept reply that was never queued (connection closed first). */
 void reply_drop_deferred(request_state *rs);
+
+/* A 503 without a Retry-After of its own gets this one (send_owned), so
+ * every 503 says when to retry. */
+#define RETRY_AFTER_DEFAULT_S "2"
+
+/* A response for `body` (len bytes of bulk memory, taken; freed by MHD),
+ * through a progress-reporting reader when it is large enough for the
+ * slow-reader rule (conn_guard.h).  NULL when out of memory (body not
+ * freed). */
+struct MHD_Response *reply_create(request_state *rs, char *body, size_t len);
+
+/*
+ * The response for a 304.  libmicrohttpd 0.9.75 puts a Content-Length on
+ * every 304: the response's size (0 for an empty buffer, which RFC 9110
+ * 8.6 forbids unless the 200 was empty too), or, for an unknown size,
+ * Transfer-Encoding: chunked, or none at the cost of closing the
+ * connection.  So a 304 is made with the size of the body the 200 to the
+ * same request would carry (the encoding it would use), which 8.6 allows,
+ * and MHD sends the head only.
+ */
+struct MHD_Response *reply_not_modified(uint64_t len_of_200);
 
 /* Content-Type, X-Served-By, nosniff and, when configured, CORS. */
 void reply_add_common_headers(const server *s, struct MHD_Response *r, const char *type);

@@ -15,6 +15,7 @@
 
 #include "base/lock_order.h"
 #include "api/handler.h"
+#include "cached_doc.h"
 #include "client_addr.h"
 #include "conn_guard.h"
 #include "config.h"
@@ -34,6 +35,7 @@ struct server {
     struct conn_guard *guard; /* slow clients and per-address caps (conn_guard.h) */
     static_root root;
     int has_root;
+    cached_doc openapi_doc, presets_doc; /* MHD's thread only (cached_doc.h) */
     int port;
     atomic_int shutting_down;
     atomic_int active; /* request states alive */

@@ -125,8 +125,7 @@ cleanup:
 
 /* ---- conditional requests ---- */
 
-/* Is `tag` one of the comma-separated entity tags in `list` (weak compare)? */
-static int etag_listed(const char *list, const char *tag)
+int etag_listed(const char *list, const char *tag)
 {
     size_t n = strlen(tag);
     for (const char *p = list; *p;) {
@@ -286,6 +285,16 @@ int static_gzip(const static_file *f, char **out, size_t *len)
     }
     ms_mutex_unlock(&gz_lock);
     return -EAGAIN; /* not compressed at start: sent plain (never compressed here) */
+}
+
+int static_gzip_size(const static_file *f, size_t *len)
+{
+    ms_mutex_lock(&gz_lock);
+    gz_entry *e = gz_find(f);
+    if (e)
+        *len = e->len;
+    ms_mutex_unlock(&gz_lock);
+    return e ? 0 : -EAGAIN;
 }
 
 /* static_gzip_warm's walk (nftw has no user pointer; it runs before any thread) */

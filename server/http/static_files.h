@@ -10,7 +10,8 @@
  *
  * Caching: every file carries an ETag (its size and modification time in
  * nanoseconds) and a Last-Modified; static_not_modified() answers the
- * conditional headers (a 304 carries no body).  static_cache_control():
+ * conditional headers (a 304 carries no body, and the Content-Length the
+ * 200 would have had: static_gzip_size() says which that is).  static_cache_control():
  * HTML revalidates every time ("no-cache"), a versioned URL ("?v=" in the
  * query, as the page names Plotly with its npm version) is immutable for a
  * year, anything else is fresh for 5 minutes and then revalidated.
@@ -70,6 +71,11 @@ int static_open(const static_root *r, const char *url_path, static_file *f);
  */
 int static_not_modified(const static_file *f, const char *if_none_match, const char *if_modified_since);
 
+/* 1 when `tag` is one of the comma-separated entity tags in an
+ * If-None-Match value `list`, or the list is "*" (weak comparison, RFC 9110
+ * 13.1.2). */
+int etag_listed(const char *list, const char *tag);
+
 /* The Cache-Control value for f; versioned: the URL carries "?v=". */
 const char *static_cache_control(const static_file *f, int versioned);
 
@@ -80,6 +86,9 @@ const char *static_cache_control(const static_file *f, int versioned);
  * (send it plain).
  */
 int static_gzip(const static_file *f, char **out, size_t *len);
+
+/* The length static_gzip() would give, without the copy; 0 or -EAGAIN. */
+int static_gzip_size(const static_file *f, size_t *len);
 
 /* At start, single-threaded: compresses every compressible file under r
  * into the cache; returns how many. */

@@ -210,6 +210,8 @@ static void free_parts(server *s)
     job_store_destroy(&s->jobs);
     sweep_jobs_destroy(s->sweeps);
     pool_destroy(s->workers);
+    cached_doc_free(&s->openapi_doc);
+    cached_doc_free(&s->presets_doc);
     pthread_cond_destroy(&s->done_cond);
     ms_mutex_destroy(&s->done_lock);
     size_t leaked = budget_destroy(s->budget); /* every request_state is gone */
