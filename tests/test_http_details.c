@@ -4,7 +4,7 @@
  *  - a 304 carries no Content-Length other than the one the 200 to the
  *    same request (same Accept-Encoding) would carry (RFC 9110 8.6), for a
  *    static file, openapi.json and the presets, and the connection stays
- *    usable after it;
+ *    usable after it; it carries no Content-Type (RFC 9110 15.4.5);
  *  - openapi.json and the presets are cacheable: an ETag, Cache-Control
  *    without no-store, a 304 to If-None-Match, gzip to a client that asks
  *    (the gzip'd body inflates to the identity one, and openapi.json's to
@@ -51,6 +51,8 @@ static void check_revalidation(int port, const char *path, int gzip)
     CHECK(http_request(port, "GET", path, NULL, h2, &nm) == 0 && nm.status == 304 && nm.len == 0);
     char etag2[96] = "";
     CHECK(http_header(&nm, "ETag", etag2, sizeof etag2) == 0 && strcmp(etag, etag2) == 0);
+    char type[64];
+    CHECK(http_header(&nm, "Content-Type", type, sizeof type) != 0); /* RFC 9110 15.4.5: no representation metadata */
     const long cl = content_length(&nm);
     if (!(cl == -1 || cl == (long)ok.len))
         fprintf(stderr, "%s (%s): 304 has Content-Length %ld, the 200 had %zu bytes\n", path, ae, cl, ok.len);

@@ -54,7 +54,7 @@ enum MHD_Result serve_cached_doc(request_state *rs, cached_doc *d, outbuf *body,
     }
     if (!r)
         return MHD_NO;
-    reply_add_common_headers(rs->srv, r, type);
+    reply_add_common_headers(rs->srv, r, status == 304 ? NULL : type);
     MHD_add_response_header(r, MHD_HTTP_HEADER_CACHE_CONTROL, "no-cache");
     MHD_add_response_header(r, MHD_HTTP_HEADER_ETAG, gzipped ? gz_tag : tag);
     MHD_add_response_header(r, MHD_HTTP_HEADER_VARY, "Accept-Encoding");

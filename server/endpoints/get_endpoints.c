@@ -54,7 +54,7 @@ enum MHD_Result serve_static(request_state *rs, const char *url)
         bulk_free(gz);
         return MHD_NO;
     }
-    reply_add_common_headers(s, r, f.content_type);
+    reply_add_common_headers(s, r, status == 304 ? NULL : f.content_type);
     MHD_add_response_header(r, MHD_HTTP_HEADER_CACHE_CONTROL, static_cache_control(&f, versioned));
     MHD_add_response_header(r, MHD_HTTP_HEADER_ETAG, f.etag);
     if (f.last_modified[0])

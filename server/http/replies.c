@@ -56,7 +56,8 @@ void reply_drop_deferred(request_state *rs)
 
 void reply_add_common_headers(const server *s, struct MHD_Response *r, const char *type)
 {
-    MHD_add_response_header(r, MHD_HTTP_HEADER_CONTENT_TYPE, type);
+    if (type)
+        MHD_add_response_header(r, MHD_HTTP_HEADER_CONTENT_TYPE, type);
     MHD_add_response_header(r, "X-Served-By", s->cfg.served_by);
     MHD_add_response_header(r, "X-Content-Type-Options", "nosniff");
     if (s->cfg.cors_origin[0]) {

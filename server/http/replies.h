@@ -50,7 +50,9 @@ struct MHD_Response *reply_create(request_state *rs, char *body, size_t len);
  */
 struct MHD_Response *reply_not_modified(uint64_t len_of_200);
 
-/* Content-Type, X-Served-By, nosniff and, when configured, CORS. */
+/* Content-Type (unless type is NULL: a 304, which RFC 9110 15.4.5 says
+ * should not carry representation metadata), X-Served-By, nosniff and,
+ * when configured, CORS. */
 void reply_add_common_headers(const server *s, struct MHD_Response *r, const char *type);
 
 /* Queues `body` (len bytes of bulk memory, model/bulk.h; ownership passes here, also on
