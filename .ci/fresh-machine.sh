@@ -6,8 +6,9 @@
 # ../shared/container/setup-podman.sh) gets the repository as `git archive
 # HEAD` with ../shared beside it, and nothing else installed: no node, no
 # compiler.  Inside it, `./scripts/test.sh` runs as the README writes it
-# (the browser, Redis and Python client tests may not skip: MECANUM_REQUIRE_BROWSER=1,
-# MECANUM_REQUIRE_REDIS=1, MECANUM_REQUIRE_NOTEBOOK=1), then
+# (the browser, Redis, Python client and OpenAPI tests may not skip:
+# MECANUM_REQUIRE_BROWSER=1, MECANUM_REQUIRE_REDIS=1,
+# MECANUM_REQUIRE_NOTEBOOK=1, MECANUM_REQUIRE_CONTRACT=1), then
 # `./scripts/run.sh` in the background, and the page `/`, GET
 # /api/v1/presets and /metrics must answer 200, /metrics naming the
 # optimised SUNDIALS that setup built.
@@ -65,7 +66,8 @@ echo "# fresh-machine: $(git rev-parse --short "${FRESH_REV:-HEAD}") in a bare $
 podman run --name "$name" --rm \
   -v "$work:/work" -v "$cache/apt-archives:/var/cache/apt/archives" \
   -v "$cache/sundials-src:/root/.cache/mecanum-sim/src" \
-  -e MECANUM_REQUIRE_BROWSER=1 -e MECANUM_REQUIRE_REDIS=1 -e MECANUM_REQUIRE_NOTEBOOK=1 "${ca_env[@]}" \
+  -e MECANUM_REQUIRE_BROWSER=1 -e MECANUM_REQUIRE_REDIS=1 -e MECANUM_REQUIRE_NOTEBOOK=1 \
+  -e MECANUM_REQUIRE_CONTRACT=1 "${ca_env[@]}" \
   "$image" bash /work/session.sh \
   || die "the README's commands failed in a bare container (after $(( $(date +%s) - t0 )) s)"
 echo "fresh-machine stage: passed in $(( $(date +%s) - t0 )) s"

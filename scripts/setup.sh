@@ -2,8 +2,8 @@
 # Installs what the build (and with `test`, the tests) need on Debian 12,
 # skipping whatever is already there: Debian packages with apt-get, an
 # optimised SUNDIALS built from Debian's source package (scripts/sundials.sh,
-# cached per user), the page's and the browser tests' npm packages with
-# `npm ci` from their lockfiles.  Never downloads a browser: the tests use
+# cached per user), the page's, the browser tests' and the contract tests'
+# npm packages with `npm ci` from their lockfiles.  Never downloads a browser: the tests use
 # Debian's chromium.  Checks that node is new enough for the browser tests.
 # Usage: scripts/setup.sh [build|test|hardening]
 set -euo pipefail
@@ -62,4 +62,5 @@ if [ "$what" != build ]; then
     exit 1
   fi
   npm_ci tests/browser
+  npm_ci tests/contract # Spectral, Redocly, Prism: the OpenAPI lint and contract tests
 fi

@@ -47,6 +47,18 @@ add_test(NAME test_browser COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/browser/run.
 # Skips (77) without chromium or node_modules; MECANUM_REQUIRE_BROWSER=1 (CI) fails instead.
 set_tests_properties(test_browser PROPERTIES TIMEOUT 900 SKIP_RETURN_CODE 77) # a hang detector: on a loaded 2-core machine the suite took 600 s
 
+# api/openapi.json: Spectral and Redocly lint it, Prism's proxy checks the
+# server's replies against it; each also finds a seeded defect (--self-test).
+# Skips (77) without tests/contract/node_modules; MECANUM_REQUIRE_CONTRACT=1 (CI) fails instead.
+set(CONTRACT_RUN ${CMAKE_CURRENT_SOURCE_DIR}/contract/run.sh)
+add_test(NAME test_openapi_lint COMMAND bash ${CONTRACT_RUN} lint ${CMAKE_SOURCE_DIR})
+add_test(NAME test_openapi_lint_seeded COMMAND bash ${CONTRACT_RUN} lint ${CMAKE_SOURCE_DIR} --self-test)
+add_test(NAME test_openapi_contract COMMAND bash ${CONTRACT_RUN} contract ${CMAKE_SOURCE_DIR} $<TARGET_FILE:mecanum-server>)
+add_test(NAME test_openapi_contract_seeded COMMAND bash ${CONTRACT_RUN} contract ${CMAKE_SOURCE_DIR}
+         $<TARGET_FILE:mecanum-server> --self-test)
+set_tests_properties(test_openapi_lint test_openapi_lint_seeded test_openapi_contract test_openapi_contract_seeded
+                     PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77)
+
 add_executable(test_hardening test_hardening.c http_client.c)
 target_link_libraries(test_hardening PRIVATE mecanum_api CURL::libcurl Threads::Threads m)
 add_test(NAME test_hardening COMMAND test_hardening $<TARGET_FILE:mecanum-server>
