@@ -677,7 +677,7 @@ test("a teacher's scenario files: listed without a restart, bad ones named, down
   }
 });
 
-test('caching and compression: Plotly gzip and versioned, 304s on revalidation; first and second load measured', async () => {
+test('caching and compression: Plotly gzip and versioned, the presets gzip\'d and revalidated, 304s on revalidation; first and second load measured', async () => {
   const staticDir = STATIC;
   const version = JSON.parse(readFileSync(join(staticDir, 'node_modules', 'plotly.js-dist-min', 'package.json'), 'utf8')).version;
   const html = readFileSync(join(staticDir, 'index.html'), 'utf8');
@@ -703,8 +703,12 @@ test('caching and compression: Plotly gzip and versioned, 304s on revalidation; 
   // the first run's compare reply (JSON) comes gzip'd too
   const reply = first.entries.find((e) => new URL(e.name).pathname === '/api/v1/compare');
   assert.ok(reply && reply.encoded < 0.6 * reply.decoded, `the compare reply sent gzip'd: ${reply && reply.encoded} of ${reply && reply.decoded} bytes`);
-  const assets = second.entries.filter((e) => /\/(app|map)\.js|style\.css|\/$/.test(new URL(e.name).pathname));
+  const assets = second.entries.filter((e) => /\/(app|map)\.js|style\.css|\/$|\/api\/v1\/presets$/.test(new URL(e.name).pathname));
+  assert.ok(assets.some((a) => a.name.endsWith('/api/v1/presets')), 'the second load asks for the presets');
   for (const a of assets) assert.ok(a.transfer < 2000, `${a.name}: ${a.transfer} bytes on the second load (cache or 304)`);
+  // the presets (10 kB) come gzip'd on the first load, revalidated (304) on the second
+  const presets1 = first.entries.find((e) => e.name.endsWith('/api/v1/presets'));
+  assert.ok(presets1 && presets1.encoded < 0.5 * presets1.decoded, `the presets sent gzip'd: ${presets1 && presets1.encoded} of ${presets1 && presets1.decoded} bytes`);
   // the server answers conditional requests itself
   const r1 = await fetch(`http://127.0.0.1:${port}/app.js`);
   const etag = r1.headers.get('etag');
