@@ -2,9 +2,9 @@
 // Redocly (redocly.yaml: recommended), and fails on any error or warning
 // either reports.
 //
-// --self-test: each tool must report a problem in copies of the document
-// with a seeded defect (an operation without operationId; a $ref to a
-// schema that does not exist), so the lint cannot pass vacuously.
+// --self-test: each tool must name both defects seeded into a copy of the
+// document (an operation without operationId; a $ref to a schema that does
+// not exist), so the lint cannot pass vacuously.
 //
 // Usage: node lint.mjs SOURCE_ROOT [--self-test]
 import { execFileSync } from 'node:child_process';
@@ -50,21 +50,21 @@ if (!process.argv.includes('--self-test')) {
   process.exit(problems.length ? 1 : 0);
 }
 
+// Both defects in one copy (one run per tool): each tool must name each.
 const tmp = mkdtempSync(join(tmpdir(), 'mecanum-lint-'));
-const seeds = {
-  'no operationId': (d) => { delete d.paths['/api/v1/simulate'].post.operationId; },
-  'a $ref to a missing schema': (d) => { d.paths['/api/v1/models'].get.responses['200'].content['application/json'].schema = { $ref: '#/components/schemas/NoSuchSchema' }; },
-};
+const d = JSON.parse(readFileSync(doc, 'utf8'));
+delete d.paths['/api/v1/simulate'].post.operationId;
+d.paths['/api/v1/models'].get.responses['200'].content['application/json'].schema = { $ref: '#/components/schemas/NoSuchSchema' };
+const file = join(tmp, 'seeded.json');
+writeFileSync(file, JSON.stringify(d, null, 2));
+const seeds = [['no operationId', /operation-operationId at .*simulate/], ['a $ref to a missing schema', /(invalid-ref|no-unresolved-refs) at .*models/]];
 let bad = 0;
-for (const [name, seed] of Object.entries(seeds)) {
-  const d = JSON.parse(readFileSync(doc, 'utf8'));
-  seed(d);
-  const file = join(tmp, 'seeded.json');
-  writeFileSync(file, JSON.stringify(d, null, 2));
-  for (const [tool, lint] of [['spectral', spectral], ['redocly', redocly]]) {
-    const n = lint(file).length;
-    console.log(`self-test: ${tool} on a document with ${name}: ${n} problems`);
-    if (n === 0) bad++;
+for (const [tool, lint] of [['spectral', spectral], ['redocly', redocly]]) {
+  const problems = lint(file);
+  for (const [name, re] of seeds) {
+    const found = problems.find((p) => re.test(p.replace(/~1/g, '/')));
+    console.log(`self-test: ${tool} on a document with ${name}: ${found ?? 'NOT FOUND'}`);
+    if (!found) bad++;
   }
 }
 rmSync(tmp, { recursive: true, force: true });
