@@ -58,8 +58,8 @@ mecanum_layer(mecanum_jobs SOURCES jobs/sweep_jobs.c jobs/job_id.c
 mecanum_layer(mecanum_redis_jobs SOURCES jobs/redis/redis_scripts.c jobs/redis/redis_jobs.c jobs/redis/redis_requests.c
               jobs/redis/redis_dispatch.c jobs/redis/redis_reader.c jobs/redis/redis_writer.c jobs/redis/redis_watcher.c
               DEPS mecanum_jobs mecanum_redis_client)
-mecanum_layer(mecanum_http SOURCES http/client_addr.c http/conn_guard.c http/replies.c http/request_body.c http/strict_http.c
-              http/response_gzip.c http/cached_doc.c http/static_files.c http/metrics.c http/config.c
+mecanum_layer(mecanum_http SOURCES http/client_addr.c http/conn_guard.c http/upload_share.c http/replies.c http/request_body.c
+              http/strict_http.c http/response_gzip.c http/cached_doc.c http/static_files.c http/metrics.c http/config.c
               DEPS mecanum_redis_jobs PkgConfig::MHD mecanum_build_info)
 mecanum_layer(mecanum_endpoints SOURCES endpoints/routes.c endpoints/simulations.c endpoints/sweep_endpoints.c
               endpoints/get_endpoints.c endpoints/doc_replies.c endpoints/queue_status.c endpoints/submit.c endpoints/process_metrics.c ${OPENAPI_C}

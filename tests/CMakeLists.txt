@@ -238,3 +238,9 @@ add_executable(test_estimates test_estimates.c http_client.c)
 target_link_libraries(test_estimates PRIVATE mecanum_api CURL::libcurl Threads::Threads m)
 add_test(NAME test_estimates COMMAND test_estimates $<TARGET_FILE:mecanum-server>)
 set_tests_properties(test_estimates PROPERTIES TIMEOUT 120)
+
+# Many-address attacks over raw sockets from many loopback addresses (issue 23, defects 3 and 4).
+add_executable(test_crowd test_crowd.c http_client.c)
+target_link_libraries(test_crowd PRIVATE mecanum_api CURL::libcurl Threads::Threads)
+add_test(NAME test_crowd COMMAND test_crowd $<TARGET_FILE:mecanum-server>)
+set_tests_properties(test_crowd PROPERTIES TIMEOUT 180 SKIP_RETURN_CODE 77)

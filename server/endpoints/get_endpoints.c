@@ -130,6 +130,9 @@ enum MHD_Result serve_get(request_state *rs, metrics_endpoint ep)
         pool_get_stats(s->workers, &st);
         metrics_write(&b, st.queued, st.busy, st.workers);
         queue_metrics_write(&b, s->workers, s->budget);
+        upload_share_stats us;
+        upload_share_get_stats(s->uploads, &us);
+        metrics_write_uploads(&b, &us);
         size_t active, kept;
         sweep_jobs_counts(s->sweeps, &active, &kept);
         metrics_write_sweeps(&b, active, kept);

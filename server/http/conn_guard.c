@@ -4,6 +4,7 @@
 #include <errno.h>
 #include <pthread.h>
 #include <stdatomic.h>
+#include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
 #include <sys/ioctl.h>
@@ -20,6 +21,13 @@
 
 /* How often the watchdog looks: a fraction of the shortest rule. */
 #define TICK_MAX_S 0.25
+
+/* One address in the eviction scan (evict_slowest): valid while gen is the
+ * guard's current scan. */
+typedef struct addr_slot {
+    uint8_t bytes[16];
+    unsigned gen, count;
+} addr_slot;
 
 typedef enum phase { PH_HEADERS, PH_RECEIVING, PH_WAITING, PH_SENDING, PH_IDLE } phase;
 
@@ -43,6 +51,7 @@ struct conn_track {
                             * written by MHD's thread only, under g->lock */
     int hung_up;           /* the watchdog's, under g->lock */
     long long win_phase_us; /* phase_us of the transfer the window measures */
+    addr_slot *slot;        /* the eviction scan's, under g->lock */
     conn_track *next, *prev;
 };
 
@@ -54,6 +63,9 @@ struct conn_guard {
     int stopping;
     size_t open;
     conn_track *head;
+    addr_slot *slots; /* the eviction scan's address table, nslots a power of 2 */
+    size_t nslots;
+    unsigned scan;    /* the current scan's generation (slots of others are free) */
 };
 
 static long long now_us(void)
@@ -76,12 +88,6 @@ static void kill_track(conn_track *t, metrics_conn_event why)
     t->killed = 1;
     shutdown(t->fd, SHUT_RDWR);
     metrics_count_conn_event(why);
-}
-
-static int waits_for_headers(const conn_track *t)
-{
-    int p = atomic_load_explicit(&t->phase, memory_order_acquire);
-    return p == PH_HEADERS || p == PH_IDLE;
 }
 
 /*
@@ -209,6 +215,14 @@ int conn_guard_create(const conn_guard_config *cfg, conn_guard **out)
     if (!g)
         return -ENOMEM;
     g->cfg = *cfg;
+    g->nslots = 64;
+    while (g->nslots < 2 * (size_t)cfg->max_connections)
+        g->nslots *= 2;
+    g->slots = calloc(g->nslots, sizeof *g->slots);
+    if (!g->slots) {
+        free(g);
+        return -ENOMEM;
+    }
     int rc = ms_mutex_init(&g->lock, LOCK_LEAF, "connection guard");
     if (rc == 0) {
         rc = clock_cond_init(&g->wake);
@@ -222,6 +236,7 @@ int conn_guard_create(const conn_guard_config *cfg, conn_guard **out)
         }
         ms_mutex_destroy(&g->lock);
     }
+    free(g->slots);
     free(g);
     return -rc;
 }
@@ -242,23 +257,88 @@ void conn_guard_destroy(conn_guard *g)
     }
     pthread_cond_destroy(&g->wake);
     ms_mutex_destroy(&g->lock);
+    free(g->slots);
     free(g);
 }
 
-/* Under g->lock: closes the connection waiting longest for its headers. */
-static void evict_oldest_waiting(conn_guard *g)
+/*
+ * Under g->lock: how far t is behind a client keeping up --min-rate (1 B/s
+ * when there is no rule) since its phase began, in bytes: the rate times
+ * the phase's age, minus the bytes it moved (body bytes received, response
+ * bytes that left the socket; nothing is counted while headers arrive).  A
+ * response owes no more than its size.  Negative: ahead of the rate.
+ * Waiting for its work is the server's phase, not the client's: never
+ * behind.
+ */
+static double progress_deficit(const conn_guard *g, const conn_track *t, double now)
 {
-    conn_track *oldest = NULL;
-    long long oldest_us = 0;
+    const int p = atomic_load_explicit(&t->phase, memory_order_acquire);
+    if (p == PH_WAITING)
+        return -1;
+    const double rate = g->cfg.min_rate > 1 ? g->cfg.min_rate : 1;
+    const double age = now - (double)atomic_load_explicit(&t->phase_us, memory_order_relaxed) * 1e-6;
+    double owed = rate * age;
+    if (p == PH_SENDING) {
+        const double total = (double)atomic_load_explicit(&t->total, memory_order_relaxed);
+        owed = owed < total ? owed : total;
+    }
+    const double moved = p == PH_RECEIVING || p == PH_SENDING ? (double)transfer_progress(t, p) : 0;
+    return owed - moved;
+}
+
+/* Under g->lock: the slot of `bytes` in the eviction scan's address
+ * table, made current (count 0) if it belonged to an earlier scan; NULL if
+ * the table is full (more open connections than it was sized for). */
+static addr_slot *addr_slot_of(conn_guard *g, const uint8_t bytes[16])
+{
+    uint32_t h = 2166136261u; /* FNV-1a */
+    for (int i = 0; i < 16; i++)
+        h = (h ^ bytes[i]) * 16777619u;
+    for (size_t k = 0; k < g->nslots; k++) {
+        addr_slot *a = &g->slots[(h + k) & (g->nslots - 1)];
+        if (a->gen != g->scan) {
+            a->gen = g->scan;
+            a->count = 0;
+            memcpy(a->bytes, bytes, 16);
+            return a;
+        }
+        if (memcmp(a->bytes, bytes, 16) == 0)
+            return a;
+    }
+    return NULL;
+}
+
+/*
+ * Under g->lock: closes the connection with the highest deficit times the
+ * number of connections its address has open, in any phase but waiting for
+ * its work (a table full of trickled bodies is no better than one full of
+ * trickled headers).  One that keeps up with the rate is spared; of two
+ * equally behind, the one whose address holds more goes first, so a client
+ * alone on its address is the last to go however fast others reconnect.
+ */
+static void evict_slowest(conn_guard *g)
+{
+    const double now = clock_mono_s();
+    if (++g->scan == 0) /* wrapped: no slot may look current */
+        memset(g->slots, 0, g->nslots * sizeof *g->slots), g->scan = 1;
     for (conn_track *t = g->head; t; t = t->next) {
-        long long us = atomic_load_explicit(&t->phase_us, memory_order_relaxed);
-        if (!t->killed && waits_for_headers(t) && (!oldest || us < oldest_us)) {
-            oldest = t;
-            oldest_us = us;
+        t->slot = t->killed ? NULL : addr_slot_of(g, t->peer.bytes);
+        if (t->slot)
+            t->slot->count++;
+    }
+    conn_track *worst = NULL;
+    double worst_score = 0;
+    for (conn_track *t = g->head; t; t = t->next) {
+        if (t->killed)
+            continue;
+        const double score = progress_deficit(g, t, now) * (t->slot ? t->slot->count : 1);
+        if (score > worst_score) {
+            worst = t;
+            worst_score = score;
         }
     }
-    if (oldest)
-        kill_track(oldest, CONN_EVICTED);
+    if (worst)
+        kill_track(worst, CONN_EVICTED);
 }
 
 /* Under g->lock: connections from t's address, t included. */
@@ -284,7 +364,7 @@ static void on_started(conn_guard *g, struct MHD_Connection *c, void **socket_co
     ms_mutex_lock(&g->lock);
     const unsigned reserve = g->cfg.max_connections / 16 > 8 ? g->cfg.max_connections / 16 : 8;
     if (g->open + reserve >= g->cfg.max_connections)
-        evict_oldest_waiting(g);
+        evict_slowest(g);
     t->next = g->head;
     if (g->head)
         g->head->prev = t;

@@ -33,9 +33,17 @@
  *     scheduler).  A connection over the cap gets a JSON 503
  *     too_many_connections when its headers arrive, then is closed.
  *   - When a new connection arrives and at most `reserve` places are left
- *     below max_connections, the connection that has waited longest for
- *     its headers (fresh or kept-alive idle) is closed to make room, so
- *     sockets that never finish a request cannot lock others out.
+ *     below max_connections, one connection is closed to make room, in any
+ *     phase but waiting for its work: headers or a body trickled, a
+ *     kept-alive connection idle, a response read slowly.  The one chosen
+ *     is furthest behind min_rate since its phase began (min_rate x the
+ *     phase's age minus the bytes moved; none are counted for headers, and
+ *     a response owes at most its size), times the connections its address
+ *     has open.  A client moving at least min_rate is never chosen; of two
+ *     tricklers the older goes first; and a client alone on its address
+ *     goes only after every address with n connections has none left more
+ *     than 1/n as far behind, so attackers reconnecting fast close each
+ *     other's sockets, not a bystander's.
  *
  * Threads: conn_guard_notify and the conn_track_* calls run on MHD's
  * thread; the watchdog thread only reads tracks and shuts sockets down.

@@ -64,6 +64,13 @@ void metrics_count_rejected(void)
     atomic_fetch_add_explicit(&rejected, 1, memory_order_relaxed);
 }
 
+static atomic_ullong body_bytes;
+
+void metrics_count_body_bytes(size_t n)
+{
+    atomic_fetch_add_explicit(&body_bytes, n, memory_order_relaxed);
+}
+
 void metrics_count_abandoned(void)
 {
     atomic_fetch_add_explicit(&abandoned, 1, memory_order_relaxed);
@@ -219,4 +226,22 @@ void metrics_write_connections(outbuf *b, unsigned long open)
     outbuf_printf(b, "# HELP mecanum_connections_open Open client connections.\n"
                      "# TYPE mecanum_connections_open gauge\n"
                      "mecanum_connections_open %lu\n", open);
+}
+
+void metrics_write_uploads(outbuf *b, const upload_share_stats *st)
+{
+    outbuf_printf(b,
+                  "# HELP mecanum_upload_share_limit_bytes Bytes past 64 kB that all request bodies may hold.\n"
+                  "# TYPE mecanum_upload_share_limit_bytes gauge\nmecanum_upload_share_limit_bytes %zu\n"
+                  "# HELP mecanum_upload_share_per_address_bytes Of them, what the bodies of one address may hold.\n"
+                  "# TYPE mecanum_upload_share_per_address_bytes gauge\nmecanum_upload_share_per_address_bytes %zu\n"
+                  "# HELP mecanum_upload_share_used_bytes Bytes past 64 kB request bodies hold now.\n"
+                  "# TYPE mecanum_upload_share_used_bytes gauge\nmecanum_upload_share_used_bytes %zu\n"
+                  "# HELP mecanum_upload_share_refusals_total Body growths refused for an address's or all bodies' "
+                  "share (answered 503 busy).\n"
+                  "# TYPE mecanum_upload_share_refusals_total counter\nmecanum_upload_share_refusals_total %llu\n"
+                  "# HELP mecanum_request_body_bytes_total Bytes of request bodies read, kept or discarded.\n"
+                  "# TYPE mecanum_request_body_bytes_total counter\nmecanum_request_body_bytes_total %llu\n",
+                  st->limit, st->per_address, st->used, st->refusals,
+                  atomic_load_explicit(&body_bytes, memory_order_relaxed));
 }

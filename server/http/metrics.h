@@ -9,6 +9,7 @@
 #define MECANUM_METRICS_H
 
 #include "api/outbuf.h"
+#include "upload_share.h"
 #include "sched/warm_cache.h"
 
 typedef enum metrics_endpoint {
@@ -23,6 +24,8 @@ void metrics_observe_simulation(double seconds, long steps);
 void metrics_count_rejected(void);
 /* A request whose client hung up while it waited; its work, if any was left, was stopped. */
 void metrics_count_abandoned(void);
+/* n bytes of a request body were read (kept or discarded). */
+void metrics_count_body_bytes(size_t n);
 /* What the connection layer refused or dropped, each counted once. */
 typedef enum metrics_conn_event {
     CONN_REFUSED_PER_ADDRESS, /* over --per-ip-limit: answered 503 too_many_connections */
@@ -38,6 +41,8 @@ void metrics_count_conn_event(metrics_conn_event e);
 void metrics_count_library_reply(unsigned status);
 /* Appends the connection-layer counters and the open-connection gauge. */
 void metrics_write_connections(outbuf *b, unsigned long open);
+/* The request bodies' share of the budget (upload_share.h). */
+void metrics_write_uploads(outbuf *b, const upload_share_stats *st);
 
 /* Appends the sweep gauges: sweeps queued or running, job records kept. */
 void metrics_write_sweeps(outbuf *b, unsigned long active, unsigned long kept);

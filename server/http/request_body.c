@@ -13,6 +13,8 @@ void body_release(request_state *rs)
     if (rs->body_reserved)
         budget_release(rs->srv->budget, rs->body_reserved);
     rs->body_reserved = 0;
+    upload_share_give(rs->srv->uploads, &rs->client, rs->body_share);
+    rs->body_share = 0;
 }
 
 static int body_grow(request_state *rs, size_t need, size_t max_body)
@@ -23,9 +25,16 @@ static int body_grow(request_state *rs, size_t need, size_t max_body)
     if (cap > max_body)
         cap = max_body;
     /* the buffer's growth is reserved first: uploads count against the same
-     * budget as results and responses (budget.h), without waiting on MHD's thread */
-    if (budget_try_reserve(rs->srv->budget, cap - rs->cap) != 0)
+     * budget as results and responses (budget.h), without waiting on MHD's
+     * thread; past UPLOAD_SMALL also against the client's share of it */
+    const size_t share = upload_share_bytes(cap) - rs->body_share;
+    if (upload_share_take(rs->srv->uploads, &rs->client, share) != 0)
         return -EAGAIN;
+    if (budget_try_reserve(rs->srv->budget, cap - rs->cap) != 0) {
+        upload_share_give(rs->srv->uploads, &rs->client, share);
+        return -EAGAIN;
+    }
+    rs->body_share += share;
     rs->body_reserved += cap - rs->cap;
     char *p = realloc(rs->body, cap);
     if (!p)
@@ -47,6 +56,7 @@ enum MHD_Result body_take(request_state *rs, const char *data, size_t n)
 {
     const size_t max_body = rs->srv->cfg.max_body;
     conn_track_received(rs->track, n);
+    metrics_count_body_bytes(n);
     if (rs->deferred || rs->too_large || rs->over_budget) /* answered, or to be: keep the reply readable */
         return discard(rs, n);
     if (n > max_body - rs->len) {

@@ -22,6 +22,7 @@
 #include "metrics.h"
 #include "sched/pool.h"
 #include "static_files.h"
+#include "upload_share.h"
 #include "jobs/job_store.h"
 #include "jobs/sweep_jobs.h"
 
@@ -30,6 +31,7 @@ struct server {
     struct MHD_Daemon *daemon;
     pool *workers;
     budget *budget; /* bytes requests hold (budget.h); the pool reserves, we release */
+    upload_share *uploads; /* of them, what bodies may hold per address (upload_share.h) */
     sweep_jobs *sweeps; /* synchronous sweeps, and jobs when they are in memory */
     job_store jobs;     /* where asynchronous jobs live, picked at start (job_store.h) */
     struct conn_guard *guard; /* slow clients and per-address caps (conn_guard.h) */
@@ -91,6 +93,7 @@ typedef struct request_state {
     char *body;
     size_t len, cap;
     size_t body_reserved; /* budget bytes held for the body buffer */
+    size_t body_share;    /* of them, taken from the client's upload share */
     int over_budget;  /* the body did not fit the memory budget */
     int too_large;
     size_t discarded; /* bytes read and dropped after too_large */

@@ -109,7 +109,8 @@ static int start_workers(server *s)
 {
     const server_config *cfg = &s->cfg;
     s->budget = budget_create(cfg->memory_budget);
-    int rc = s->budget ? pool_create(cfg->workers, cfg->queue, &s->workers) : -ENOMEM;
+    s->uploads = upload_share_create(cfg->memory_budget, cfg->max_body, cfg->max_connections);
+    int rc = s->budget && s->uploads ? pool_create(cfg->workers, cfg->queue, &s->workers) : -ENOMEM;
     if (rc != 0) {
         fprintf(stderr, "mecanum-server: cannot start %u workers: %s\n", cfg->workers, strerror(-rc));
         return rc;
@@ -216,6 +217,7 @@ static void free_parts(server *s)
     ms_mutex_destroy(&s->done_lock);
     size_t leaked = budget_destroy(s->budget); /* every request_state is gone */
     MS_INVARIANT(leaked == 0);
+    upload_share_destroy(s->uploads);
     ms_mutex_destroy(&s->inflight_lock);
     free(s);
 }
