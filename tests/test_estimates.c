@@ -10,6 +10,10 @@
  *     worker runs a ~3 s compare and nothing waits, the expected wait
  *     of a new request is never 0, and at its largest it is of the order
  *     of the real wait.
+ *  3. A sweep's estimate is its own (defect 6): after a heavy synchronous
+ *     sweep is refused as hopeless (48 points of ~0.15 s, --deadline 3), a
+ *     light one (24 points of a few ms) on the idle server is served 200,
+ *     not refused with the heavy sweep's time per point.
  *
  * The waits are on /metrics or on replies; the one timed hold (1.5 s) is
  * the scenario itself: how long the sweep's decode must wait.
@@ -35,6 +39,14 @@ static const char *binary;
 #define SLOW_BASE "{\"models\":[\"exact\",\"approximate\",\"approximate_nonholonomic\"],\"t_end\":70,\"samples\":3," \
                   "\"torques\":{\"type\":\"sine\",\"amplitude\":[0.1,0.1,0.1,0.1],\"frequency\":[1000,1000,1000,1000]}}"
 #define LIGHT "{\"torques\":{\"type\":\"constant\",\"values\":[0.05,0.25,-0.05,0.2]},\"t_end\":1,\"samples\":11}"
+/* 48 points of a ~0.15 s compare (unloaded), and 24 points of a few ms each */
+#define OMEGAS "[0,0.01,0.02,0.03,0.04,0.05,0.06,0.07,0.08,0.09,0.1,0.11]"
+#define HEAVY_SWEEP "{\"base\":{\"models\":[\"exact\",\"approximate\",\"approximate_nonholonomic\"],\"t_end\":3," \
+                    "\"samples\":3,\"torques\":{\"type\":\"sine\",\"amplitude\":[0.1,0.1,0.1,0.1],\"frequency\":" \
+                    "[1000,1000,1000,1000]}},\"parameters\":[{\"path\":\"/initial/omega\",\"values\":" OMEGAS "}," \
+                    "{\"path\":\"/initial/x\",\"values\":[0,1,2,3]}]}"
+#define LIGHT_SWEEP "{\"base\":" LIGHT ",\"parameters\":[{\"path\":\"/initial/omega\",\"values\":" OMEGAS \
+                    "},{\"path\":\"/initial/x\",\"values\":[0,1]}]}"
 /* one point of the same ~3 s compare */
 #define SLOW_SWEEP "{\"base\":" SLOW_BASE ",\"parameters\":[{\"path\":\"/initial/omega\",\"values\":[0]}]}"
 
@@ -155,6 +167,26 @@ static void test_est_wait_counts_running(void)
     CHECK(server_terminate(&s) == 0);
 }
 
+static void test_sweep_estimate_is_its_own(void)
+{
+    test_server s;
+    const char *args[] = {"--workers", "1", "--deadline", "3", "--quiet", NULL};
+    CHECK(server_spawn(&s, binary, args) == 0);
+    http_reply r;
+    CHECK(http_post_json(s.port, "/api/v1/sweep", HEAVY_SWEEP, &r) == 0);
+    char code[64];
+    fprintf(stderr, "heavy sweep: %ld after %.2f s: %.160s\n", r.status, r.seconds, r.body ? r.body : "");
+    CHECK(r.status == 503 && strcmp(http_error_code(&r, code, sizeof code), "busy") == 0);
+    http_reply_free(&r);
+    for (int i = 0; i < 3; i++) { /* the issue saw it three times over */
+        CHECK(http_post_json(s.port, "/api/v1/sweep", LIGHT_SWEEP, &r) == 0);
+        fprintf(stderr, "light sweep after it: %ld after %.2f s: %.120s\n", r.status, r.seconds, r.body ? r.body : "");
+        CHECK(r.status == 200);
+        http_reply_free(&r);
+    }
+    CHECK(server_terminate(&s) == 0);
+}
+
 int main(int argc, char **argv)
 {
     if (argc < 2) {
@@ -165,6 +197,7 @@ int main(int argc, char **argv)
     curl_global_init(CURL_GLOBAL_ALL);
     test_sweep_deadline_from_arrival();
     test_est_wait_counts_running();
+    test_sweep_estimate_is_its_own();
     curl_global_cleanup();
     return check_summary("test_estimates");
 }

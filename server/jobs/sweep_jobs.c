@@ -28,7 +28,7 @@ typedef enum cancel_reason {
     NOT_CANCELLED = 0, BY_USER, BY_DEADLINE, BY_SHUTDOWN, BY_ERROR, BY_REFUSAL, BY_HANGUP
 } cancel_reason;
 
-/* Weight of the newest point in the running mean of a point's seconds. */
+/* Weight of the newest point in the running mean of a sweep's point seconds. */
 #define POINT_EWMA 0.2
 
 typedef struct sweep_job {
@@ -47,6 +47,9 @@ typedef struct sweep_job {
     size_t points, next, inflight, done;
     unsigned long long last_served;
     double created, finished, deadline, expires;
+    double point_s;        /* running mean of this sweep's point wall seconds; 0: none
+                            * timed yet.  Its own: points of two sweeps may differ
+                            * a thousandfold (t_end, torques, samples, models). */
     unsigned retry_after_s; /* BY_REFUSAL: the estimate given back */
     char *result;          /* async, SWEEP_DONE: the encoded grid */
     size_t result_len;
@@ -75,7 +78,6 @@ struct sweep_jobs {
     sweep_job *jobs;       /* unfinished sweeps and kept async jobs */
     size_t active, kept, inflight;
     size_t nworkers;       /* the pool's, read once at creation */
-    double point_s;        /* running mean of one point's wall seconds; 0: none yet */
     unsigned long long serial; /* dispatch counter, for ties in fair sharing */
     unsigned long long events; /* bumped with every wake signal: none is lost
                                 * while the dispatcher has the lock released */
@@ -127,7 +129,7 @@ static void point_work(pool_item *item)
     const double took = clock_mono_s() - t0;
     ms_mutex_lock(&m->lock);
     if (rc == 0)
-        m->point_s = m->point_s > 0 ? (1 - POINT_EWMA) * m->point_s + POINT_EWMA * took : took;
+        j->point_s = j->point_s > 0 ? (1 - POINT_EWMA) * j->point_s + POINT_EWMA * took : took;
     j->inflight--;
     m->inflight--;
     j->done++;
@@ -176,17 +178,16 @@ static sweep_job *pick(sweep_jobs *m)
 }
 
 /* Under the lock: seconds until j would be done, serving first every
- * sweep that goes before it, at the measured point time over the pool's
- * workers.  0 while no point has been timed. */
+ * sweep that goes before it, each at its own measured point time over the
+ * pool's workers.  A sweep none of whose points has been timed counts 0:
+ * the estimate is a lower bound, never another sweep's cost lent to it. */
 static double expected_finish_s(const sweep_jobs *m, const sweep_job *j)
 {
-    if (m->point_s <= 0)
-        return 0;
-    size_t points = 0;
+    double s = 0;
     for (const sweep_job *o = m->jobs; o; o = o->next_job)
         if (o == j || (wants_points(o) && goes_before(o, j)))
-            points += o->points - o->done;
-    return (double)points * m->point_s / (double)m->nworkers;
+            s += (double)(o->points - o->done) * o->point_s;
+    return s / (double)m->nworkers;
 }
 
 /* Under the lock: a synchronous sweep that cannot finish by its deadline
@@ -205,7 +206,7 @@ static void refuse_hopeless(sweep_jobs *m, double now)
             const double late = now + need - j->deadline;
             j->retry_after_s = late < 1 ? 1 : late > 120 ? 120 : (unsigned)ceil(late);
             api_error_set(&j->err, 503, "busy", NULL,
-                          "the sweeps ahead of this one and its %zu points need about %.0f s, more "
+                          "the sweeps ahead of this one and its %zu points need at least %.0f s, more "
                           "than its deadline of %g s; retry later, or send it with "
                           "Prefer: respond-async to run it as a job",
                           j->points, need, m->cfg.sync_deadline_s);

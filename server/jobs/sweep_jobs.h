@@ -18,9 +18,13 @@
  * synchronous ones (a client is waiting) go first, earliest deadline first,
  * so they finish one after another; asynchronous jobs share the rest
  * equally (fewest points in flight, then served longest ago).  A synchronous
- * sweep that has not started and, at the measured time per point, cannot
- * finish by its deadline behind the sweeps due before it is refused (503
- * busy with the estimate) instead of failing everyone at the deadline.
+ * sweep that, at each sweep's own measured time per point, cannot finish by
+ * its deadline behind the sweeps due before it is refused (503 busy with the
+ * estimate) instead of failing everyone at the deadline: before it starts
+ * if the sweeps ahead alone cannot, else once its own points are timed and
+ * it overshoots by a quarter.  A sweep's points are never priced at another
+ * sweep's: a light sweep after a heavy one is not refused for the heavy
+ * one's cost.
  * When the pool's queue is full, the dispatcher retries a few ms later.
  *
  * Lock rule: one mutex guards the job list, every job's counters and status,
