@@ -214,8 +214,11 @@ int sweep_point_request(const sweep *s, size_t k, api_request *out, api_error *e
     }
     if (rc != 0)
         *err = e;
-    else
+    else {
         out->sim.solver.cancel = s->cancel;
+        out->sim.solver.yield = s->yield;
+        out->sim.solver.yield_ctx = s->yield_ctx;
+    }
     return rc;
 }
 

@@ -54,6 +54,8 @@ typedef struct sweep {
     cJSON *base;             /* the base compare request (owned) */
     api_limits limits;
     const atomic_int *cancel; /* if set by the caller, every point's runs stop on it */
+    void (*yield)(void *ctx); /* if set by the caller, every point's solver yield hook */
+    void *yield_ctx;
     int model_count;         /* of the base: reference + others */
     dyn_model models[DYN_MODEL_COUNT];
     double *grid;            /* sweep_slots() x points, NaN until computed: the cells

@@ -750,6 +750,8 @@ static int restart_at_breakpoint(run_state *rs, sim_error *err)
 static int check_limits(run_state *rs, sim_error *err)
 {
     const sim_solver *sv = &rs->req->solver;
+    if (sv->yield) /* first: the limits below then count the pause too */
+        sv->yield(sv->yield_ctx);
     if (sv->cancel && atomic_load(sv->cancel)) {
         set_error(err, "cancelled");
         return -ECANCELED;

@@ -20,7 +20,8 @@
  * constraints (11).
  *
  * Work is bounded three ways: a total step cap, a wall-clock limit and an
- * optional cancel flag, all checked at least every SIM_CHUNK_STEPS steps.
+ * optional cancel flag, all checked at least every SIM_CHUNK_STEPS steps,
+ * where an optional yield hook is called too.
  *
  * Ownership: a sim_request owns its torque profile (sim_request_free); a
  * sim_result owns its series buffer (sim_result_free).  Both free functions
@@ -63,6 +64,10 @@ typedef struct sim_solver {
     long max_steps;         /* total over the whole run, > 0 */
     double max_wall_s;      /* wall-clock limit in seconds; <= 0: none */
     const atomic_int *cancel; /* if non-NULL and set, the run stops: -ECANCELED */
+    void (*yield)(void *ctx); /* if non-NULL, called at every limit check (at least every
+                               * SIM_CHUNK_STEPS steps), no lock held: the caller's
+                               * preemption point (it may run other work meanwhile) */
+    void *yield_ctx;
     int explicit_interpolate; /* benchmarks only: explicit methods use ARKODE's
                                  Hermite output instead of stopping at samples */
 } sim_solver;

@@ -13,6 +13,9 @@
  *     small simulation is served every try, and the bodies' share of the
  *     budget on /metrics stays within the per-address caps
  *     (upload_share.h).
+ *  3. One client's heavy compares hold every worker: a student on another
+ *     address is served within STUDENT_LIMIT_S every try, its model run
+ *     on a worker in place of a paused heavy one (pool_yield, pool.h).
  *
  * Scaled down from the figures of issue 23 (bench/crowd.py runs those) so
  * that the test is quick and fits a 1024-fd limit, but past what the code
@@ -259,6 +262,71 @@ static void test_half_uploads(void)
     CHECK(server_terminate(&s) == 0);
 }
 
+/* ---- 3. a heavy neighbour ---- */
+
+/* three models of ~1.3 s of solver work each, unloaded (a 1 kHz sine caps the step) */
+static const char HEAVY[] = "{\"models\":[\"exact\",\"approximate\",\"approximate_nonholonomic\"],\"t_end\":90,"
+                            "\"samples\":3,\"torques\":{\"type\":\"sine\",\"amplitude\":[0.1,0.1,0.1,0.1],"
+                            "\"frequency\":[1000,1000,1000,1000]}}";
+static const char LIGHT[] = "{\"torques\":{\"type\":\"constant\",\"values\":[0.05,0.25,-0.05,0.2]},\"t_end\":1,"
+                            "\"samples\":11}";
+
+/* A light run takes milliseconds, a step chunk of a heavy one less: the
+ * limit is for a loaded machine; the code before made the student wait for
+ * a heavy model to end (over a second, more under a sanitizer). */
+#define STUDENT_LIMIT_S (TEST_UNDER_SANITIZER ? 1.0 : 0.5)
+
+static int heavy_open(int port)
+{
+    int fd = raw_connect("127.0.3.1", port);
+    char req[1024];
+    int n = snprintf(req, sizeof req, "POST /api/v1/compare HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\n"
+                     "Content-Length: %zu\r\n\r\n%s", strlen(HEAVY), HEAVY);
+    if (fd >= 0 && raw_send_all(fd, req, (size_t)n) != 0) {
+        close(fd);
+        fd = -1;
+    }
+    return fd;
+}
+
+static void test_heavy_neighbour(void)
+{
+    enum { TRIES = 3 };
+    test_server s;
+    const char *args[] = {"--workers", "2", "--quiet", NULL};
+    CHECK(server_spawn(&s, binary, args) == 0);
+    const int heavy[2] = {heavy_open(s.port), heavy_open(s.port)}; /* 6 models, 2 workers */
+    CHECK(heavy[0] >= 0 && heavy[1] >= 0);
+    CHECK(http_metric_await_at_least(s.port, "mecanum_workers_busy", 2, 10) >= 2);
+    int served = 0;
+    double worst = 0;
+    char head[512];
+    for (int k = 0; k < TRIES; k++) {
+        int fd = raw_connect("127.0.3.2", s.port);
+        const double t0 = http_mono_s();
+        int n = snprintf(head, sizeof head, "POST /api/v1/simulate HTTP/1.1\r\nHost: x\r\nContent-Type: "
+                         "application/json\r\nContent-Length: %zu\r\n\r\n%s", strlen(LIGHT), LIGHT);
+        static char reply[1 << 16];
+        const int st = fd >= 0 && raw_send_all(fd, head, (size_t)n) == 0 ? raw_read_reply(fd, 30, reply, sizeof reply) : 0;
+        const double secs = http_mono_s() - t0;
+        served += st == 200 && secs < STUDENT_LIMIT_S;
+        worst = secs > worst ? secs : worst;
+        if (fd >= 0)
+            close(fd);
+    }
+    const long preempted = http_metric(s.port, "mecanum_pool_preemptions_total");
+    const long busy = http_metric(s.port, "mecanum_workers_busy");
+    printf("# heavy neighbour: 2 compares of 3 ~1.3 s models from 127.0.3.1 on 2 workers; student on 127.0.3.2 "
+           "served %d of %d within %.1f s, slowest %.3f s; %ld preemptions, %ld workers still busy\n",
+           served, TRIES, STUDENT_LIMIT_S, worst, preempted, busy);
+    CHECK(served == TRIES);
+    CHECK(preempted >= TRIES);
+    CHECK(busy == 2); /* the heavy work still ran meanwhile: the student did not wait for its end */
+    close(heavy[0]); /* its client hangs up: the work stops (conn_guard.h) */
+    close(heavy[1]);
+    CHECK(server_terminate(&s) == 0);
+}
+
 int main(int argc, char **argv)
 {
     if (argc < 2) {
@@ -274,6 +342,7 @@ int main(int argc, char **argv)
     curl_global_init(CURL_GLOBAL_ALL);
     test_trickled_bodies();
     test_half_uploads();
+    test_heavy_neighbour();
     curl_global_cleanup();
     return check_summary("test_crowd");
 }

@@ -37,6 +37,7 @@
 typedef enum lock_rank {
     LOCK_REDIS_REQUEST = 1, /* jobs/redis: serialises the request connection; nests the resolver's */
     LOCK_REDIS_RESOLVER = 2, /* jobs/redis/client/redis_resolve.c: the resolver's answer */
+    LOCK_POOL = 3,           /* sched/pool.c: the queues; pool_yield nests a budget try-reserve */
     LOCK_LEAF = 9,           /* every other lock */
 } lock_rank;
 

@@ -133,6 +133,7 @@ enum MHD_Result serve_get(request_state *rs, metrics_endpoint ep)
         upload_share_stats us;
         upload_share_get_stats(s->uploads, &us);
         metrics_write_uploads(&b, &us);
+        metrics_write_preemptions(&b, st.preemptions);
         size_t active, kept;
         sweep_jobs_counts(s->sweeps, &active, &kept);
         metrics_write_sweeps(&b, active, kept);

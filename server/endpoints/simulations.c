@@ -198,6 +198,8 @@ enum MHD_Result start_simulation(request_state *rs)
     if (atomic_load(&s->shutting_down))
         return send_error(rs, 503, "shutting_down", "the server is shutting down", "Retry-After", "5");
     sim->req.sim.solver.cancel = &rs->cancel;
+    sim->req.sim.solver.yield = pool_yield; /* one client cannot hold every worker (pool.h) */
+    sim->req.sim.solver.yield_ctx = s->workers;
     rs->cost = api_request_cost_bytes(&sim->req);
     const int n = sim->req.model_count;
     pool_item *items[API_MAX_MODELS];

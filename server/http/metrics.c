@@ -245,3 +245,10 @@ void metrics_write_uploads(outbuf *b, const upload_share_stats *st)
                   st->limit, st->per_address, st->used, st->refusals,
                   atomic_load_explicit(&body_bytes, memory_order_relaxed));
 }
+
+void metrics_write_preemptions(outbuf *b, unsigned long long n)
+{
+    outbuf_printf(b, "# HELP mecanum_pool_preemptions_total Items a worker ran in place of a paused item "
+                     "of a client holding more than its share of the workers.\n"
+                     "# TYPE mecanum_pool_preemptions_total counter\nmecanum_pool_preemptions_total %llu\n", n);
+}

@@ -41,6 +41,8 @@ void metrics_count_conn_event(metrics_conn_event e);
 void metrics_count_library_reply(unsigned status);
 /* Appends the connection-layer counters and the open-connection gauge. */
 void metrics_write_connections(outbuf *b, unsigned long open);
+/* Items the pool ran in place of a paused one (pool_yield, pool.h). */
+void metrics_write_preemptions(outbuf *b, unsigned long long n);
 /* The request bodies' share of the budget (upload_share.h). */
 void metrics_write_uploads(outbuf *b, const upload_share_stats *st);
 

@@ -536,6 +536,8 @@ int sweep_jobs_submit(sweep_jobs *m, sweep *s, const char *client, double arrive
         j->sw = *s;
         memset(s, 0, sizeof *s);
         j->sw.cancel = &j->cancel;
+        j->sw.yield = pool_yield; /* a sweep's points cannot hold every worker (pool.h) */
+        j->sw.yield_ctx = m->workers;
         j->deadline = j->created + (is_async(j) ? m->cfg.async_deadline_s : m->cfg.sync_deadline_s);
         j->next_job = m->jobs;
         m->jobs = j;

@@ -20,6 +20,8 @@ struct fair_queue {
     size_t quantum;
     fq_client *turn; /* whose turn it is; NULL when empty */
     size_t clients, entries, cost;
+    fq_client *spare; /* the record of the last client to leave, kept for the next to
+                       * join: fq_push_front right after a pop cannot fail */
 };
 
 fair_queue *fq_create(size_t quantum)
@@ -59,6 +61,7 @@ void fq_destroy(fair_queue *q)
         q->turn = c->next;
         free(c);
     }
+    free(q->spare);
     free(q);
 }
 
@@ -66,9 +69,11 @@ int fq_push(fair_queue *q, const char *client, fq_entry *e)
 {
     fq_client *c = find(q, client);
     if (!c) {
-        c = calloc(1, sizeof *c);
+        c = q->spare ? q->spare : calloc(1, sizeof *c);
         if (!c)
             return -ENOMEM;
+        q->spare = NULL;
+        memset(c, 0, sizeof *c);
         copy_key(c->key, client);
         if (!q->turn) { /* joins the round just before whoever's turn it is */
             c->next = c;
@@ -109,7 +114,10 @@ static void leave_round(fair_queue *q)
         q->turn = c->next;
     }
     q->clients--;
-    free(c);
+    if (q->spare)
+        free(c);
+    else
+        q->spare = c;
 }
 
 /* What an entry costs a client's deficit: at least one quantum, so every
@@ -154,11 +162,18 @@ static void fast_forward(fair_queue *q)
         c->deficit += (need - 1) * q->quantum;
 }
 
-fq_entry *fq_pop(fair_queue *q, char *key)
+/* fq_pop, passing over `skip` (NULL: none). */
+static fq_entry *pop_skipping(fair_queue *q, const fq_client *skip, char *key)
 {
+    if (skip && q->clients == 1)
+        return NULL; /* every client in the round has an entry: only skip has */
     while (q->turn) {
         for (size_t i = 0; i < q->clients; i++) {
             fq_client *c = q->turn;
+            if (c == skip) {
+                q->turn = c->next;
+                continue;
+            }
             if (!c->in_turn) {
                 c->deficit += q->quantum;
                 c->in_turn = 1;
@@ -181,6 +196,31 @@ fq_entry *fq_pop(fair_queue *q, char *key)
         fast_forward(q);
     }
     return NULL;
+}
+
+fq_entry *fq_pop(fair_queue *q, char *key)
+{
+    return pop_skipping(q, NULL, key);
+}
+
+fq_entry *fq_pop_except(fair_queue *q, const char *except, char *key)
+{
+    return pop_skipping(q, find(q, except), key);
+}
+
+int fq_push_front(fair_queue *q, const char *client, fq_entry *e)
+{
+    fq_client *c = find(q, client);
+    if (!c)
+        return fq_push(q, client, e);
+    e->next = c->head;
+    c->head = e;
+    c->entries++;
+    c->cost += e->cost;
+    c->deficit += charge(q, e);
+    q->entries++;
+    q->cost += e->cost;
+    return 0;
 }
 
 size_t fq_length(const fair_queue *q)

@@ -23,7 +23,7 @@
  * Ownership: entries are intrusive (embed an fq_entry); the queue links
  * them and never frees them.  It allocates one record per client with work
  * waiting (fq_push may fail with -ENOMEM) and frees it when the client's
- * queue empties.  An entry's id is a fixed array inside the entry: nothing
+ * queue empties, but for one spare kept for the next client to join.  An entry's id is a fixed array inside the entry: nothing
  * is allocated or kept per id.
  */
 #ifndef MECANUM_FAIR_QUEUE_H
@@ -59,6 +59,17 @@ int fq_push(fair_queue *q, const char *client, fq_entry *e);
 /* The next entry in fair order, or NULL when empty. If key is not NULL the
  * entry's client is copied there (FQ_KEY_MAX + 1 bytes). */
 fq_entry *fq_pop(fair_queue *q, char *key);
+
+/* fq_pop among the clients other than `except`: their next entry in fair
+ * order.  `except` is passed over (its turn in the round under way is
+ * lost, its deficit kept).  NULL when no other client has an entry. */
+fq_entry *fq_pop_except(fair_queue *q, const char *except, char *key);
+
+/* Undoes the fq_pop that returned e: e goes back to the head of its
+ * client's FIFO with its charge given back (a client whose FIFO had
+ * emptied joins the round anew, at its end).  Returns 0 or -ENOMEM; right
+ * after that pop, 0 (the record of the last client to leave is kept). */
+int fq_push_front(fair_queue *q, const char *client, fq_entry *e);
 
 size_t fq_length(const fair_queue *q); /* entries waiting */
 size_t fq_cost(const fair_queue *q);   /* their total cost */

@@ -26,7 +26,16 @@ typedef struct batch {
     pool_item *first;
     size_t n, left; /* items; items not yet returned */
     double deadline;
+    char client[FQ_KEY_MAX + 1];
 } batch;
+
+/* The worker running on this thread, for pool_yield; depth 1 while it runs
+ * an item in pool_yield (that item does not yield again). */
+static _Thread_local struct {
+    pool *p;
+    size_t slot;
+    int depth;
+} this_worker;
 
 struct pool {
     ms_mutex lock;
@@ -46,6 +55,9 @@ struct pool {
     /* running work: when each worker's item started (0: idle), and the
      * decayed sums of finished items and their seconds on a worker */
     double *started_at;
+    batch **slot_batch;  /* the batch of the item each worker runs on top (NULL: idle) */
+    atomic_size_t queued_hint; /* `queued`, read by pool_yield without the lock */
+    unsigned long long preemptions;
     size_t next_slot;
     double done_items, done_item_s;
     atomic_int stopping;
@@ -135,6 +147,8 @@ static void *worker_main(void *arg)
     bulk_set_source(warm_cache_source(p->caches[me])); /* this thread's big blocks stay warm */
     ms_mutex_lock(&p->lock);
     const size_t slot = p->next_slot++;
+    this_worker.p = p;
+    this_worker.slot = slot;
     for (;;) {
         while (!p->ready && (fq_length(p->fq) == 0 || p->reserving) && !atomic_load(&p->stopping))
             ms_cond_wait(&p->has_work, &p->lock);
@@ -154,16 +168,18 @@ static void *worker_main(void *arg)
             p->ready_tail = NULL;
         batch *b = it->batch;
         MS_INVARIANT(p->queued > 0);
-        p->queued--;
+        atomic_store_explicit(&p->queued_hint, --p->queued, memory_order_relaxed);
         const double now = clock_mono_s();
         account_busy(p, now);
         p->started_at[slot] = now;
+        p->slot_batch[slot] = b;
         p->busy++;
         ms_mutex_unlock(&p->lock);
 
         it->work(it); /* no lock held; `it` may be freed by now */
 
         ms_mutex_lock(&p->lock);
+        p->slot_batch[slot] = NULL;
         item_returned(p, b, slot);
     }
     ms_mutex_unlock(&p->lock);
@@ -197,7 +213,7 @@ static void caches_destroy(pool *p)
  * none of them left initialised. */
 static int sync_init(pool *p)
 {
-    int rc = ms_mutex_init(&p->lock, LOCK_LEAF, "pool");
+    int rc = ms_mutex_init(&p->lock, LOCK_POOL, "pool");
     if (rc != 0)
         return rc;
     rc = pthread_cond_init(&p->has_work, NULL);
@@ -221,12 +237,14 @@ int pool_create(size_t workers, size_t capacity, pool **out)
         return -ENOMEM;
     p->threads = calloc(workers, sizeof *p->threads);
     p->started_at = calloc(workers, sizeof *p->started_at);
+    p->slot_batch = calloc(workers, sizeof *p->slot_batch);
     p->fq = fq_create((size_t)256 << 10); /* 256 KiB per turn: about one light request */
     p->capacity_threads = workers;
-    int rc = p->threads && p->started_at && p->fq && caches_create(p) == 0 ? sync_init(p) : ENOMEM;
+    int rc = p->threads && p->started_at && p->slot_batch && p->fq && caches_create(p) == 0 ? sync_init(p) : ENOMEM;
     if (rc != 0) {
         caches_destroy(p);
         fq_destroy(p->fq);
+        free(p->slot_batch);
         free(p->started_at);
         free(p->threads);
         free(p);
@@ -287,6 +305,7 @@ int pool_submit_fair(pool *p, const pool_batch_opts *o, pool_item **items, size_
     if (!b)
         return -ENOMEM;
     *b = (batch){.e.cost = o->cost, .first = items[0], .n = n, .left = n, .deadline = o->deadline};
+    snprintf(b->client, sizeof b->client, "%s", o->client ? o->client : "");
     if (o->id)
         snprintf(b->e.id, sizeof b->e.id, "%s", o->id);
     for (size_t i = 0; i < n; i++) {
@@ -300,6 +319,7 @@ int pool_submit_fair(pool *p, const pool_batch_opts *o, pool_item **items, size_
         rc = fq_push(p->fq, o->client, &b->e);
     if (rc == 0) {
         p->queued += n;
+        atomic_store_explicit(&p->queued_hint, p->queued, memory_order_relaxed);
         pthread_cond_signal(&p->has_work);
     } else if (rc != -EPIPE && rc != -ENOMEM) {
         p->rejected++;
@@ -375,6 +395,117 @@ int pool_request_place(pool *p, const char *client, const char *id, size_t *ahea
     return 1;
 }
 
+/* ---- preemption (pool_yield) ---- */
+
+/* Lock held: 1 if the client of `mine` holds more than its share while
+ * others wait: no worker is free, and it runs on two or more of them (or
+ * on the only one). */
+static int holds_too_many(const pool *p, const batch *mine)
+{
+    size_t running = 0, its = 0;
+    for (size_t i = 0; i < p->nthreads; i++) {
+        const batch *b = p->slot_batch[i];
+        running += b != NULL;
+        its += b && strcmp(b->client, mine->client) == 0;
+    }
+    return running == p->nthreads && (its >= 2 || p->nthreads == 1);
+}
+
+/* Lock held: the first ready item of a client other than `client`, taken
+ * off the ready FIFO; NULL if none. */
+static pool_item *take_ready_other(pool *p, const char *client)
+{
+    pool_item **link = &p->ready, *prev = NULL;
+    for (pool_item *it = p->ready; it; prev = it, link = &it->next, it = it->next) {
+        if (strcmp(((batch *)it->batch)->client, client) == 0)
+            continue;
+        *link = it->next;
+        if (p->ready_tail == it)
+            p->ready_tail = prev;
+        it->next = NULL;
+        return it;
+    }
+    return NULL;
+}
+
+/* Lock held: starts the next batch in fair order of a client other than
+ * `client` if its cost fits the budget now (no waiting: the caller holds a
+ * worker), and returns its first item, its others made ready; NULL if
+ * none, or it does not fit (then it goes back where it was). */
+static pool_item *start_other(pool *p, const char *client)
+{
+    if (p->reserving)
+        return NULL; /* a worker is starting a batch: fair order is its to keep */
+    batch *b = (batch *)fq_pop_except(p->fq, client, NULL);
+    if (!b)
+        return NULL;
+    const size_t cost = p->budget ? b->e.cost : 0;
+    if (cost > 0 && budget_try_reserve(p->budget, cost) != 0) {
+        const int back = fq_push_front(p->fq, b->client, &b->e);
+        MS_INVARIANT(back == 0); /* right after its pop: cannot fail (fair_queue.h) */
+        return NULL;
+    }
+    pool_item *it = b->first;
+    it->reserved = cost;
+    pool_item *rest = it->next, *last = rest;
+    it->next = NULL;
+    if (rest) {
+        while (last->next)
+            last = last->next;
+        if (p->ready_tail)
+            p->ready_tail->next = rest;
+        else
+            p->ready = rest;
+        p->ready_tail = last;
+        pthread_cond_broadcast(&p->has_work);
+    }
+    return it;
+}
+
+/* Lock held on entry and exit, released while `it` runs: runs another
+ * client's item on this worker, in place of the paused item of `mine`. */
+static void run_in_place(pool *p, pool_item *it, batch *mine)
+{
+    const size_t slot = this_worker.slot;
+    batch *b = it->batch;
+    atomic_store_explicit(&p->queued_hint, --p->queued, memory_order_relaxed);
+    p->preemptions++;
+    const double paused_since = clock_mono_s(), started = p->started_at[slot];
+    account_busy(p, paused_since);
+    p->started_at[slot] = paused_since;
+    p->slot_batch[slot] = b; /* `busy` counts workers: this one was busy already */
+    this_worker.depth = 1;
+    ms_mutex_unlock(&p->lock);
+
+    it->work(it); /* no lock held; `it` may be freed by now */
+
+    ms_mutex_lock(&p->lock);
+    this_worker.depth = 0;
+    item_returned(p, b, slot);
+    p->busy++; /* item_returned counted this worker off: it goes back to the paused item */
+    p->slot_batch[slot] = mine;
+    p->started_at[slot] = started + (clock_mono_s() - paused_since); /* its own time, not the pause */
+}
+
+void pool_yield(void *ctx)
+{
+    pool *p = ctx;
+    if (this_worker.p != p || this_worker.depth > 0 ||
+        atomic_load_explicit(&p->queued_hint, memory_order_relaxed) == 0)
+        return; /* not a worker of p, already in place of another, or nothing waits */
+    ms_mutex_lock(&p->lock);
+    batch *mine = p->slot_batch[this_worker.slot];
+    pool_item *it = NULL;
+    if (mine && !atomic_load(&p->stopping) && holds_too_many(p, mine)) {
+        it = take_ready_other(p, mine->client);
+        if (!it)
+            it = start_other(p, mine->client);
+    }
+    if (it)
+        run_in_place(p, it, mine);
+    ms_mutex_unlock(&p->lock);
+}
+
 void pool_shutdown(pool *p)
 {
     ms_mutex_lock(&p->lock);
@@ -412,6 +543,7 @@ void pool_get_stats(pool *p, pool_stats *st)
     st->busy = p->busy;
     st->completed = p->completed;
     st->rejected = p->rejected;
+    st->preemptions = p->preemptions;
     st->batches_per_s = p->busy_s > 0 ? p->done_batches / p->busy_s : 0;
     st->cost_per_s = p->busy_s > 0 ? p->done_cost / p->busy_s : 0;
     ms_mutex_unlock(&p->lock);
@@ -429,6 +561,7 @@ void pool_destroy(pool *p)
     ms_mutex_destroy(&p->lock);
     fq_destroy(p->fq);
     caches_destroy(p);
+    free(p->slot_batch);
     free(p->started_at);
     free(p->threads);
     free(p);

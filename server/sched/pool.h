@@ -29,8 +29,10 @@
  * Lock rule: one mutex guards the queues, the counters and the state flags;
  * it is held only to link/unlink items and update counters, never while
  * `work` runs, never while waiting on the budget and never while calling
- * out of this module.  The budget's lock is a leaf: pool -> budget never
- * happens with the pool's lock held.
+ * out of this module, but for one budget_try_reserve (which never waits)
+ * in pool_yield: so the pool's lock has rank LOCK_POOL, below the budget's
+ * leaf (base/lock_order.h), and no lock of ours may be held while calling
+ * the pool but the Redis request lock, ranked lower still.
  *
  * Warm memory: each worker's big blocks (model/bulk.h) come from a warm
  * cache of its own (warm_cache.h), created with the pool and installed as
@@ -80,6 +82,7 @@ typedef struct pool_stats {
     size_t busy;            /* items running */
     unsigned long long completed; /* items */
     unsigned long long rejected;  /* batches refused */
+    unsigned long long preemptions; /* items run in place of a paused one (pool_yield) */
     double batches_per_s;   /* recent drain rate while busy; 0: unknown */
     double cost_per_s;      /* the same in cost (bytes of budget) */
 } pool_stats;
@@ -130,6 +133,21 @@ double pool_estimate_wait(pool *p, const char *client, int with_running);
  * no such batch waits (running, done or unknown).
  */
 int pool_request_place(pool *p, const char *client, const char *id, size_t *ahead, double *wait_s);
+
+/*
+ * The preemption point: a running item's work may call this between steps
+ * (the solver's yield hook, model/simulate.h), with no lock held, on the
+ * worker running it; on any other thread it does nothing.  When no worker
+ * is free, work of another client waits, and the item's client runs on two
+ * or more workers (or on the only one), the item pauses here and this
+ * worker runs one item of another client in its place, to the end: the
+ * first item of a started batch, else the next batch in fair order among
+ * the other clients if its cost fits the budget now.  An item run in
+ * place does not yield again.  So one client's running work cannot hold
+ * every worker for longer than the gap between two calls while another
+ * client waits.  ctx is the pool (void * for the hook's type).
+ */
+void pool_yield(void *ctx);
 
 /* Stops accepting work; queued items still run. Idempotent. */
 void pool_shutdown(pool *p);

@@ -1,0 +1,223 @@
+#!/usr/bin/env python3
+"""Many-address attacks (issue 23, defects 3 and 4), at full size, loopback.
+
+Usage: bench/crowd.py SERVER_A [SERVER_B ...]   (e.g. main's build and yours)
+
+For each binary, in one run, with default flags except as said:
+
+  trickle  3000 sockets from 127.0.1.1-12 (250 each, under the 256 cap)
+           send a simulate's headers (Content-Length 100000) and then one
+           body byte per socket every 0.1 s, reconnecting when closed; a
+           victim on 127.0.0.1 POSTs a 501-sample simulate TRIES times.
+  uploads  --memory-budget 256 MiB; 600 sockets from 127.0.2.1-3 (200
+           each) send 600 kB of a 1 MiB body and stop; once the server has
+           read it all, the victim POSTs a 118-byte simulate TRIES times.
+
+Prints per binary and scenario: the victim's tries served 200 (and within
+1 s), its slowest and median seconds, and what the server's /metrics said
+(connections evicted, budget used, the bodies' share).  Needs 3100 file
+descriptors (raised to the hard limit).  Prints; asserts nothing.
+"""
+import os
+import re
+import resource
+import socket
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+import urllib.request
+
+TRIES = 16
+SIM_501 = (b'{"t_end":5,"samples":501,"torques":{"type":"constant",'
+           b'"values":[0.05,0.25,-0.05,0.2]}}')
+SMALL = b'{"torques":{"type":"constant","values":[0.05,0.25,-0.05,0.2]},"t_end":1,"samples":11,"model":"exact"}'
+
+
+def metrics(port):
+    try:
+        with urllib.request.urlopen(f"http://127.0.0.1:{port}/metrics", timeout=10) as r:
+            text = r.read().decode()
+    except OSError:
+        return {}
+    return {m.group(1): int(m.group(2)) for m in
+            re.finditer(r"^(mecanum_\w+(?:\{[^}]*\})?) (\d+)$", text, re.M)}
+
+
+def start_server(binary, flags):
+    port_file = tempfile.mktemp(prefix="mecanum-port-")
+    proc = subprocess.Popen([binary, "--port", "0", "--port-file", port_file, "--quiet"] + flags,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    for _ in range(200):
+        if os.path.exists(port_file) and open(port_file).read().strip():
+            port = int(open(port_file).read())
+            os.unlink(port_file)
+            return proc, port
+        time.sleep(0.05)
+    proc.kill()
+    raise SystemExit("server did not start")
+
+
+def connect(port, source, timeout=5):
+    s = socket.socket()
+    s.settimeout(timeout)
+    s.bind((source, 0))
+    s.connect(("127.0.0.1", port))
+    return s
+
+
+def victim(port, body, timeout=10):
+    """One POST on a new connection from 127.0.0.1: (status or 0, seconds)."""
+    t0 = time.monotonic()
+    try:
+        s = connect(port, "127.0.0.1", timeout)
+        s.sendall(b"POST /api/v1/simulate HTTP/1.1\r\nHost: x\r\nConnection: close\r\n"
+                  b"Content-Type: application/json\r\nContent-Length: %d\r\n\r\n" % len(body) + body)
+        data = b""
+        while time.monotonic() - t0 < timeout:
+            chunk = s.recv(1 << 16)
+            if not chunk:
+                break
+            data += chunk
+        s.close()
+        status = int(data.split()[1]) if data.startswith(b"HTTP/1.") else 0
+    except OSError:
+        status = 0
+    return status, time.monotonic() - t0
+
+
+def summary(name, results, extra):
+    ok = sum(1 for st, _ in results if st == 200)
+    fast = sum(1 for st, t in results if st == 200 and t < 1.0)
+    secs = sorted(t for _, t in results)
+    codes = sorted({st for st, _ in results})
+    print(f"  {name:8} served {ok}/{len(results)} ({fast} within 1 s), statuses {codes}, "
+          f"median {secs[len(secs) // 2]:.3f} s, slowest {secs[-1]:.3f} s; {extra}", flush=True)
+
+
+class Trickle:
+    HEAD = (b"POST /api/v1/simulate HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\n"
+            b"Content-Length: 100000\r\n\r\n{")
+
+    def __init__(self, port, n, addresses):
+        self.port, self.n, self.addresses = port, n, addresses
+        self.socks = [None] * n
+        self.reconnects = 0
+
+    def open(self, i):
+        try:
+            s = connect(self.port, f"127.0.1.{1 + i % self.addresses}", 1)
+            s.setblocking(False)
+            s.send(self.HEAD)
+            self.socks[i] = s
+        except OSError:
+            self.socks[i] = None
+
+    def tick(self):
+        for i, s in enumerate(self.socks):
+            if s is not None:
+                try:
+                    if s.recv(1, socket.MSG_PEEK) == b"":
+                        raise OSError("closed")
+                except BlockingIOError:
+                    try:
+                        s.send(b" ")
+                        continue
+                    except OSError:
+                        pass
+                except OSError:
+                    pass
+                s.close()
+            self.reconnects += 1
+            self.open(i)
+
+    def close(self):
+        for s in self.socks:
+            if s is not None:
+                s.close()
+
+
+def run_trickle(binary):
+    proc, port = start_server(binary, [])
+    t = Trickle(port, 3000, 12)
+    for i in range(t.n):
+        t.open(i)
+    opened = sum(1 for s in t.socks if s is not None)
+    stop = threading.Event()
+
+    def attack():
+        while not stop.is_set():
+            t.tick()
+            stop.wait(0.1)
+
+    th = threading.Thread(target=attack)
+    th.start()
+    results = [victim(port, SIM_501) for _ in range(TRIES)]
+    stop.set()
+    th.join()
+    m = metrics(port)
+    t.close()
+    proc.kill()
+    proc.wait()
+    evicted = m.get('mecanum_connections_closed_total{reason="evicted"}', -1)
+    summary("trickle", results, f"{opened} attacker sockets opened, {t.reconnects} reconnects, evicted {evicted}")
+
+
+def queues_empty(port, limit_s=60):
+    until = time.monotonic() + limit_s
+    while time.monotonic() < until:
+        busy = 0
+        with open("/proc/net/tcp") as f:
+            for line in f.readlines()[1:]:
+                fields = line.split()
+                lport, rport = int(fields[1].split(":")[1], 16), int(fields[2].split(":")[1], 16)
+                tx, rx = (int(x, 16) for x in fields[4].split(":"))
+                if port in (lport, rport):
+                    busy += tx + rx
+        if busy == 0:
+            return True
+        time.sleep(0.05)
+    return False
+
+
+def run_uploads(binary):
+    proc, port = start_server(binary, ["--memory-budget", str(256 << 20)])
+    part = b"{" + b" " * (600 * 1024 - 1)
+    socks = []
+    for i in range(600):
+        try:
+            s = connect(port, f"127.0.2.{1 + i % 3}")
+            s.sendall(b"POST /api/v1/simulate HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\n"
+                      b"Content-Length: %d\r\n\r\n" % (1 << 20) + part)
+            socks.append(s)
+        except OSError:
+            pass
+    read_all = queues_empty(port)
+    m = metrics(port)
+    results = [victim(port, SMALL) for _ in range(TRIES)]
+    for s in socks:
+        s.close()
+    proc.kill()
+    proc.wait()
+    share = m.get("mecanum_upload_share_used_bytes")
+    summary("uploads", results, f"{len(socks)} uploads sent, all read: {read_all}; budget used "
+            f"{m.get('mecanum_budget_used_bytes', -1) >> 20} MiB, bodies' share "
+            f"{'n/a' if share is None else share >> 20} MiB")
+
+
+def main():
+    if len(sys.argv) < 2:
+        raise SystemExit(__doc__)
+    soft, hard = resource.getrlimit(resource.RLIMIT_NOFILE)
+    resource.setrlimit(resource.RLIMIT_NOFILE, (hard, hard))
+    print(f"# {os.cpu_count()} cores; load {os.getloadavg()[0]:.2f} {os.getloadavg()[1]:.2f}", flush=True)
+    for binary in sys.argv[1:]:
+        print(binary, flush=True)
+        run_trickle(binary)
+        run_uploads(binary)
+    print(f"# load after {os.getloadavg()[0]:.2f}", flush=True)
+
+
+if __name__ == "__main__":
+    main()
