@@ -11,13 +11,15 @@ For each binary, in one run, with default flags except as said:
            victim on 127.0.0.1 POSTs a 501-sample simulate TRIES times.
   uploads  --memory-budget 256 MiB; 600 sockets from 127.0.2.1-3 (200
            each) send 600 kB of a 1 MiB body and stop; once the server has
-           read it all, the victim POSTs a 118-byte simulate TRIES times.
+           read it all (at most 8 s: within the rate window, the uploads
+           still held), the victim POSTs a 118-byte simulate TRIES times.
 
 Prints per binary and scenario: the victim's tries served 200 (and within
 1 s), its slowest and median seconds, and what the server's /metrics said
 (connections evicted, budget used, the bodies' share).  Needs 3100 file
 descriptors (raised to the hard limit).  Prints; asserts nothing.
 """
+import multiprocessing
 import os
 import re
 import resource
@@ -25,7 +27,6 @@ import socket
 import subprocess
 import sys
 import tempfile
-import threading
 import time
 import urllib.request
 
@@ -138,33 +139,39 @@ class Trickle:
                 s.close()
 
 
-def run_trickle(binary):
-    proc, port = start_server(binary, [])
+def attack(port, stop, counts):
+    """The attacker, in its own process: the victim's timings are not its GIL's."""
     t = Trickle(port, 3000, 12)
     for i in range(t.n):
         t.open(i)
-    opened = sum(1 for s in t.socks if s is not None)
-    stop = threading.Event()
-
-    def attack():
-        while not stop.is_set():
-            t.tick()
-            stop.wait(0.1)
-
-    th = threading.Thread(target=attack)
-    th.start()
-    results = [victim(port, SIM_501) for _ in range(TRIES)]
-    stop.set()
-    th.join()
-    m = metrics(port)
+    counts[0] = sum(1 for s in t.socks if s is not None)
+    while not stop.is_set():
+        t.tick()
+        counts[1] = t.reconnects
+        counts[2] += 1
+        stop.wait(0.1)
     t.close()
+
+
+def run_trickle(binary):
+    proc, port = start_server(binary, [])
+    stop = multiprocessing.Event()
+    counts = multiprocessing.Array("l", 3)  # sockets opened, reconnects, ticks
+    attacker = multiprocessing.Process(target=attack, args=(port, stop, counts))
+    attacker.start()
+    while counts[2] == 0 and attacker.is_alive():  # every socket opened, one round of trickle
+        time.sleep(0.1)
+    results = [victim(port, SIM_501) for _ in range(TRIES)]
+    m = metrics(port)
+    stop.set()
+    attacker.join()
     proc.kill()
     proc.wait()
     evicted = m.get('mecanum_connections_closed_total{reason="evicted"}', -1)
-    summary("trickle", results, f"{opened} attacker sockets opened, {t.reconnects} reconnects, evicted {evicted}")
+    summary("trickle", results, f"{counts[0]} attacker sockets opened, {counts[1]} reconnects, evicted {evicted}")
 
 
-def queues_empty(port, limit_s=60):
+def queues_empty(port, limit_s=8):  # under --rate-window (10 s): the uploads are still held
     until = time.monotonic() + limit_s
     while time.monotonic() < until:
         busy = 0

@@ -90,7 +90,10 @@ int main(int argc, char **argv)
         return 2;
     }
     test_server s;
-    const char *args[] = {"--workers", "1", "--trusted-proxy", "127.0.0.1", "--deadline", "120", "--quiet", NULL};
+    /* --preempt 0: the slow run must hold the only worker while the others
+     * wait (with preemption they would run in its place at once) */
+    const char *args[] = {"--workers", "1", "--trusted-proxy", "127.0.0.1", "--deadline", "120", "--preempt", "0",
+                          "--quiet", NULL};
     CHECK(server_spawn(&s, argv[1], args) == 0);
 
     post blocker = {.port = s.port, .body = SLOW, .client = "10.0.0.1"};

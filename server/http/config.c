@@ -57,6 +57,7 @@ static const opt opts[] = {
     {"--redis", "MECANUM_REDIS", "redis://[user:password@]host[:port][/db]: sweep jobs in Redis, shared by replicas (empty: in memory)", T_STRING, OFF(redis), sizeof(((server_config *)0)->redis), 0, 0},
     {"--redis-claim-after", "MECANUM_REDIS_CLAIM_AFTER", "seconds after which a silent replica's job points are taken over", T_DOUBLE, OFF(redis_claim_after_s), 0, 0.1, 3600},
     {"--api-gzip", "MECANUM_API_GZIP", "1: gzip JSON/CSV API replies for clients that accept it; 0: never (saves the workers' CPU where the network is fast)", T_UINT, OFF(api_gzip), 0, 0, 1},
+    {"--preempt", "MECANUM_PREEMPT", "1: a client running on two or more busy workers (or the only one) lets another client's waiting work run in place of its paused model, at the next step chunk; 0: work runs to its end", T_UINT, OFF(preempt), 0, 0, 1},
     {"--cancel-on-hangup", "MECANUM_CANCEL_ON_HANGUP", "1: stop the work of a request whose client closes the connection while it waits (a client that half-closes after its request counts as gone); 0: never", T_UINT, OFF(cancel_on_hangup), 0, 0, 1},
     {"--quiet", "MECANUM_QUIET", "no access log", T_FLAG, OFF(quiet), 0, 0, 1},
 };
@@ -95,6 +96,7 @@ static void defaults(server_config *c)
     c->redis_claim_after_s = 15;
     c->api_gzip = 1; /* a class on one Wi-Fi: bytes cost more than CPU */
     c->cancel_on_hangup = 1; /* a cancelled map frees the workers at once */
+    c->preempt = 1;          /* one client cannot hold every worker (sched/pool.h) */
     c->client_queue = 128; /* a class behind one NAT address, each pressing Run */
     c->warm_cache = WARM_CACHE_AUTO;
     if (gethostname(c->served_by, sizeof c->served_by - 1) != 0)

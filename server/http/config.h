@@ -53,6 +53,7 @@ typedef struct server_config {
     int quiet;
     unsigned api_gzip; /* 1: gzip API replies for clients that accept it */
     unsigned cancel_on_hangup; /* 1: a client's hang-up stops its request's work (conn_guard.h) */
+    unsigned preempt;  /* 1: pool_yield may run others' work in place of a paused item (pool.h) */
 } server_config;
 
 /*

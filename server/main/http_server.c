@@ -118,6 +118,7 @@ static int start_workers(server *s)
     pool_attach_budget(s->workers, s->budget);
     pool_set_client_cap(s->workers, cfg->client_queue);
     pool_set_warm_cache(s->workers, cfg->warm_cache);
+    pool_set_preempt(s->workers, cfg->preempt != 0);
     return 0;
 }
 

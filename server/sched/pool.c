@@ -57,6 +57,7 @@ struct pool {
     double *started_at;
     batch **slot_batch;  /* the batch of the item each worker runs on top (NULL: idle) */
     atomic_size_t queued_hint; /* `queued`, read by pool_yield without the lock */
+    atomic_int preempt;        /* pool_set_preempt */
     unsigned long long preemptions;
     size_t next_slot;
     double done_items, done_item_s;
@@ -252,6 +253,7 @@ int pool_create(size_t workers, size_t capacity, pool **out)
     }
     p->capacity = capacity;
     p->busy_since = clock_mono_s();
+    atomic_store(&p->preempt, 1);
     for (size_t i = 0; i < workers; i++) {
         rc = pthread_create(&p->threads[i], NULL, worker_main, p);
         if (rc != 0) {
@@ -490,9 +492,9 @@ static void run_in_place(pool *p, pool_item *it, batch *mine)
 void pool_yield(void *ctx)
 {
     pool *p = ctx;
-    if (this_worker.p != p || this_worker.depth > 0 ||
+    if (this_worker.p != p || this_worker.depth > 0 || !atomic_load_explicit(&p->preempt, memory_order_relaxed) ||
         atomic_load_explicit(&p->queued_hint, memory_order_relaxed) == 0)
-        return; /* not a worker of p, already in place of another, or nothing waits */
+        return; /* not a worker of p, already in place of another, off, or nothing waits */
     ms_mutex_lock(&p->lock);
     batch *mine = p->slot_batch[this_worker.slot];
     pool_item *it = NULL;
@@ -504,6 +506,11 @@ void pool_yield(void *ctx)
     if (it)
         run_in_place(p, it, mine);
     ms_mutex_unlock(&p->lock);
+}
+
+void pool_set_preempt(pool *p, int on)
+{
+    atomic_store(&p->preempt, on != 0);
 }
 
 void pool_shutdown(pool *p)

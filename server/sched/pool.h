@@ -149,6 +149,9 @@ int pool_request_place(pool *p, const char *client, const char *id, size_t *ahea
  */
 void pool_yield(void *ctx);
 
+/* 0 turns pool_yield into a no-op (1, preempting, is the default).  Any time. */
+void pool_set_preempt(pool *p, int on);
+
 /* Stops accepting work; queued items still run. Idempotent. */
 void pool_shutdown(pool *p);
 
