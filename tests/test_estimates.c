@@ -10,6 +10,9 @@
  *     worker runs a ~3 s compare and nothing waits, the expected wait
  *     of a new request is never 0, and at its largest it is of the order
  *     of the real wait.
+ *  1b. The same for an asynchronous job and --job-deadline: it ends
+ *     (failed, deadline_exceeded) by 3 s from its arrival, not 3 s after
+ *     its decode started.
  *  3. A sweep's estimate is its own (defect 6): after a heavy synchronous
  *     sweep is refused as hopeless (48 points of ~0.15 s, --deadline 3), a
  *     light one (24 points of a few ms) on the idle server is served 200,
@@ -115,6 +118,59 @@ static void test_sweep_deadline_from_arrival(void)
     CHECK(server_terminate(&s) == 0);
 }
 
+/* The job's status at loc (copied into st); the HTTP status. */
+static long job_status(int port, const char *loc, char *st, size_t cap)
+{
+    http_reply r;
+    if (http_request(port, "GET", loc, NULL, NULL, &r) != 0)
+        return -1;
+    cJSON *j = cJSON_Parse(r.body);
+    const cJSON *s = cJSON_GetObjectItem(j, "status");
+    snprintf(st, cap, "%s", cJSON_IsString(s) ? s->valuestring : "(none)");
+    cJSON_Delete(j);
+    const long code = r.status;
+    http_reply_free(&r);
+    return code;
+}
+
+static void test_job_deadline_from_arrival(void)
+{
+    test_server s;
+    const char *args[] = {"--workers", "1", "--job-deadline", "3", "--quiet", NULL};
+    CHECK(server_spawn(&s, binary, args) == 0);
+    int blocker = raw_post_open(s.port, SLOW_BASE);
+    CHECK(blocker >= 0);
+    CHECK(http_metric_await_at_least(s.port, "mecanum_workers_busy", 1, 10) >= 1);
+    int fd = raw_connect(NULL, s.port);
+    char req[2048];
+    int n = snprintf(req, sizeof req, "POST /api/v1/sweep HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\n"
+                     "Prefer: respond-async\r\nContent-Length: %zu\r\n\r\n%s", strlen(SLOW_SWEEP), SLOW_SWEEP);
+    const double sent = http_mono_s();
+    CHECK(fd >= 0 && raw_send_all(fd, req, (size_t)n) == 0);
+    CHECK(http_metric_await_at_least(s.port, "mecanum_queue_waiting_requests", 1, 10) >= 1);
+    /* the decode waits 1.5 s; then the blocker's client hangs up, freeing the worker */
+    struct pollfd p = {.fd = blocker, .events = POLLIN};
+    (void)poll(&p, 1, 1500);
+    close(blocker);
+    char reply[4096], loc[128] = "", st[32] = "";
+    CHECK(raw_read_reply(fd, 30, reply, sizeof reply) == 202);
+    close(fd);
+    const char *l = strstr(reply, "\r\nLocation: ");
+    if (l)
+        sscanf(l + 12, "%127s", loc);
+    double ended = 0;
+    while (loc[0] && job_status(s.port, loc, st, sizeof st) == 200 && ended == 0) {
+        if (strcmp(st, "queued") != 0 && strcmp(st, "running") != 0)
+            ended = http_mono_s();
+        struct pollfd none = {.fd = -1};
+        (void)poll(&none, 0, 20); /* sampling interval */
+    }
+    fprintf(stderr, "async job behind a 1.5 s wait, --job-deadline 3: %s after %.2f s\n", st, ended - sent);
+    CHECK(strcmp(st, "failed") == 0);
+    CHECK(ended > 0 && ended - sent < 3.0 + 0.9);
+    CHECK(server_terminate(&s) == 0);
+}
+
 static double queue_est_wait(int port)
 {
     http_reply r;
@@ -196,6 +252,7 @@ int main(int argc, char **argv)
     binary = argv[1];
     curl_global_init(CURL_GLOBAL_ALL);
     test_sweep_deadline_from_arrival();
+    test_job_deadline_from_arrival();
     test_est_wait_counts_running();
     test_sweep_estimate_is_its_own();
     curl_global_cleanup();

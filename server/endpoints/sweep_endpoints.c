@@ -85,7 +85,7 @@ static void sweep_start_work(pool_item *item)
     }
     char id[SWEEP_JOB_ID_LEN + 1];
     const int async = sr->prefer_async || sw.points > s->cfg.sweep_sync_points;
-    rc = async ? job_store_submit(&s->jobs, &sw, rs->client.text, id)
+    rc = async ? job_store_submit(&s->jobs, &sw, rs->client.text, rs->t0, id)
                : sweep_jobs_submit(s->sweeps, &sw, rs->client.text, rs->t0, on_sweep_done, rs, &rs->cancel, NULL);
     if (rc != 0) {
         sweep_free(&sw);

@@ -46,8 +46,10 @@
 typedef struct job_store_ops {
     const char *name; /* "memory" or "redis", for logs */
     int result_is_work; /* 1: result() is up to SWEEP_MAX_DECODE_BYTES of work */
-    /* id: SWEEP_JOB_ID_LEN + 1 bytes, written on success. */
-    int (*submit)(void *impl, sweep *s, const char *client, char *id);
+    /* id: SWEEP_JOB_ID_LEN + 1 bytes, written on success.  arrived: when the
+     * request arrived (clock_mono_s; 0: now): the job's deadline counts from
+     * there, not from when its decode got a worker. */
+    int (*submit)(void *impl, sweep *s, const char *client, double arrived, char *id);
     int (*info)(void *impl, const char *id, sweep_job_info *info);
     /* With gzip_ok the store may return a gzip stream it kept (*gzipped = 1). */
     int (*result)(void *impl, const char *id, sweep_job_info *info, int gzip_ok, char **body,
@@ -65,9 +67,9 @@ typedef struct job_store {
     void *impl;
 } job_store;
 
-static inline int job_store_submit(const job_store *js, sweep *s, const char *client, char *id)
+static inline int job_store_submit(const job_store *js, sweep *s, const char *client, double arrived, char *id)
 {
-    return js->ops->submit(js->impl, s, client ? client : "", id);
+    return js->ops->submit(js->impl, s, client ? client : "", arrived, id);
 }
 static inline int job_store_info(const job_store *js, const char *id, sweep_job_info *info)
 {

@@ -684,9 +684,9 @@ void sweep_jobs_destroy(sweep_jobs *m)
 }
 
 /* The memory store of job_store.h: asynchronous jobs in this engine. */
-static int store_submit(void *impl, sweep *s, const char *client, char *id)
+static int store_submit(void *impl, sweep *s, const char *client, double arrived, char *id)
 {
-    return sweep_jobs_submit(impl, s, client, 0, NULL, NULL, NULL, id);
+    return sweep_jobs_submit(impl, s, client, arrived, NULL, NULL, NULL, id);
 }
 static int store_info(void *impl, const char *id, sweep_job_info *info)
 {

@@ -149,9 +149,9 @@ void redis_jobs_destroy(redis_jobs *r)
 
 /* ---- the Redis store of job_store.h ---- */
 
-static int store_submit(void *impl, sweep *s, const char *client, char *id)
+static int store_submit(void *impl, sweep *s, const char *client, double arrived, char *id)
 {
-    int rc = redis_jobs_submit(impl, s, client, id);
+    int rc = redis_jobs_submit(impl, s, client, arrived, id);
     if (rc == 0)
         sweep_free(s); /* Redis has its spec: the replicas decode their own */
     return rc;

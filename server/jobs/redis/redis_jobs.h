@@ -120,9 +120,10 @@ void redis_jobs_config_sizes(redis_jobs_config *cfg, unsigned workers, const cha
 /* Starts the dispatcher (Redis may be down: it keeps trying).  0 or -errno. */
 int redis_jobs_create(pool *workers, const redis_jobs_config *cfg, redis_jobs **out);
 
-/* id: SWEEP_JOB_ID_LEN + 1 bytes.  0, -EDQUOT (client cap), -EAGAIN (kept
- * jobs full of unfinished ones), -ENOTCONN, -ENOMEM, -EIO. */
-int redis_jobs_submit(redis_jobs *r, const sweep *s, const char *client, char *id);
+/* id: SWEEP_JOB_ID_LEN + 1 bytes.  The deadline counts from `arrived`
+ * (clock_mono_s; 0: now).  0, -EDQUOT (client cap), -EAGAIN (kept jobs full
+ * of unfinished ones), -ENOTCONN, -ENOMEM, -EIO. */
+int redis_jobs_submit(redis_jobs *r, const sweep *s, const char *client, double arrived, char *id);
 
 /* 0, -ENOENT, -ENOTCONN, -EIO (a record that makes no sense). */
 int redis_jobs_info(redis_jobs *r, const char *id, sweep_job_info *info);

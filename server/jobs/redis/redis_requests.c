@@ -10,6 +10,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "base/clock.h"
 #include "jobs/job_id.h"
 
 static void job_key(char *out, size_t n, const char *what, const char *id)
@@ -79,8 +80,11 @@ out:
 
 /* ---- submit ---- */
 
-/* Under req_lock: the record, atomically against the caps. */
-static int admit(redis_jobs *r, const sweep *s, const char *spec, const char *client, const char *id)
+/* Under req_lock: the record, atomically against the caps; its deadline
+ * (wall clock, shared by the replicas) is `waited` seconds earlier than a
+ * job arriving now would get. */
+static int admit(redis_jobs *r, const sweep *s, const char *spec, const char *client, double waited,
+                 const char *id)
 {
     char hash[RK_KEY_MAX], stream[RK_KEY_MAX], cset[FQ_KEY_MAX + 32], kept[16], per[16], now_s[32], exp_s[32],
         pts[24], models[16], dl[32];
@@ -94,7 +98,7 @@ static int admit(redis_jobs *r, const sweep *s, const char *spec, const char *cl
     snprintf(exp_s, sizeof exp_s, "%.0f", ceil(r->cfg.deadline_s + r->cfg.ttl_s));
     snprintf(pts, sizeof pts, "%zu", s->points);
     snprintf(models, sizeof models, "%d", s->model_count - 1);
-    snprintf(dl, sizeof dl, "%.3f", now + r->cfg.deadline_s);
+    snprintf(dl, sizeof dl, "%.3f", now - waited + r->cfg.deadline_s);
     const char *argv[] = {"EVAL", ADMIT_LUA, "4", RK_JOBS, cset, hash, stream, id, kept, per, now_s, exp_s,
                           "spec", spec, "client", client, "status", "queued", "points", pts, "done", "0",
                           "models", models, "created", now_s, "deadline", dl};
@@ -141,7 +145,7 @@ static int enqueue_points(redis_jobs *r, const char *id, size_t points)
     return 0;
 }
 
-int redis_jobs_submit(redis_jobs *r, const sweep *s, const char *client, char *id)
+int redis_jobs_submit(redis_jobs *r, const sweep *s, const char *client, double arrived, char *id)
 {
     if (job_id_new(id) != 0)
         return -EIO;
@@ -149,7 +153,8 @@ int redis_jobs_submit(redis_jobs *r, const sweep *s, const char *client, char *i
     if (!spec)
         return -ENOMEM;
     ms_mutex_lock(&r->req_lock);
-    int rc = admit(r, s, spec, client, id);
+    const double waited = arrived > 0 ? clock_mono_s() - arrived : 0; /* in the queue, decoding */
+    int rc = admit(r, s, spec, client, waited, id);
     if (rc == 0) {
         rc = enqueue_points(r, id, s->points);
         if (rc != 0) { /* not all points are in: the job cannot finish */
