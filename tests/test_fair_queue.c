@@ -196,11 +196,40 @@ static void place_against_model(unsigned rounds)
     CHECK(checked > 10000);
 }
 
+/* fq_pop_except passes one client over; fq_push_front puts a popped entry
+ * back first in its client's FIFO (the turn, passed on by the pop, stays
+ * where it went). */
+static void except_and_push_front(tagged *t)
+{
+    char order[128], key[FQ_KEY_MAX + 1];
+    fair_queue *q = fq_create(10);
+    for (int i = 0; i < 3; i++)
+        push(q, &t[i], 'A', i, 10);
+    CHECK(fq_pop_except(q, "A", key) == NULL); /* only A waits */
+    CHECK(fq_pop_except(q, "nobody", key) == &t[0].e && strcmp(key, "A") == 0);
+    for (int i = 0; i < 2; i++)
+        push(q, &t[3 + i], 'B', i, 10);
+    CHECK(fq_pop_except(q, "A", key) == &t[3].e && strcmp(key, "B") == 0);
+    CHECK(fq_length(q) == 3 && fq_cost(q) == 30);
+    fq_entry *e = fq_pop(q, key); /* A1 by the round */
+    CHECK(e == &t[1].e && fq_push_front(q, key, e) == 0);
+    CHECK(fq_length(q) == 3 && fq_cost(q) == 30);
+    drain(q, order, sizeof order);
+    CHECK(strcmp(order, "B1 A1 A2") == 0); /* the turn had passed to B: it keeps it */
+    /* a client whose only entry was popped and put back is served again */
+    push(q, &t[5], 'C', 0, 10);
+    e = fq_pop(q, key);
+    CHECK(e == &t[5].e && fq_length(q) == 0 && fq_push_front(q, key, e) == 0);
+    CHECK(fq_pop(q, key) == &t[5].e && strcmp(key, "C") == 0 && fq_pop(q, key) == NULL);
+    fq_destroy(q);
+}
+
 int main(void)
 {
     CHECK(fq_create(0) == NULL);
     char order[512];
     tagged t[64];
+    except_and_push_front(t);
 
     /* Equal costs, quantum = one entry: strict alternation. */
     fair_queue *q = fq_create(10);

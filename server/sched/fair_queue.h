@@ -65,10 +65,12 @@ fq_entry *fq_pop(fair_queue *q, char *key);
  * lost, its deficit kept).  NULL when no other client has an entry. */
 fq_entry *fq_pop_except(fair_queue *q, const char *except, char *key);
 
-/* Undoes the fq_pop that returned e: e goes back to the head of its
- * client's FIFO with its charge given back (a client whose FIFO had
- * emptied joins the round anew, at its end).  Returns 0 or -ENOMEM; right
- * after that pop, 0 (the record of the last client to leave is kept). */
+/* Puts back e, which fq_pop returned: first in its client's FIFO, with its
+ * charge given back (a client whose FIFO had emptied joins the round anew,
+ * at its end).  The turn the pop passed on stays where it went: the
+ * client is served after the one whose turn came next.  Returns 0 or
+ * -ENOMEM; right after that pop, 0 (the record of the last client to
+ * leave is kept). */
 int fq_push_front(fair_queue *q, const char *client, fq_entry *e);
 
 size_t fq_length(const fair_queue *q); /* entries waiting */

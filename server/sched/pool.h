@@ -11,6 +11,7 @@
  * (fair_queue.h: deficit round robin between clients, weighted by cost);
  * a started batch's items go to a FIFO of ready items that workers drain
  * before they start another batch, so a batch's models run side by side.
+ * A running item may pause at pool_yield for another client's (below).
  *
  * Admission by cost: with a budget attached (pool_attach_budget), a batch
  * starts only once its cost is reserved from the budget.  One worker at a
