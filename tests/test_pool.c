@@ -3,8 +3,11 @@
  * all-or-nothing against the queue bound, fair order between clients on
  * one worker, per-client caps, admission by the budget (a batch waits for
  * its cost, starts unreserved after its deadline, can never exceed the
- * limit), idle waiting, shutdown refusing new work.  Waits on events (a
- * gate the test opens), never on sleeps.  Meant to run under TSan too.
+ * limit), idle waiting, shutdown refusing new work, and preemption (an
+ * item calling pool_yield runs another client's waiting item in its place,
+ * never its own client's, nor one whose cost does not fit the budget now).
+ * Waits on events (a gate the test opens, a flag the other item sets),
+ * never on sleeps.  Meant to run under TSan too.
  */
 #include <errno.h>
 #include <pthread.h>
@@ -243,11 +246,85 @@ static void test_budget_admission(void)
     CHECK(budget_destroy(b) == 0);
 }
 
+/* A long item: calls pool_yield until `other` has run, at most limit_s. */
+typedef struct yielder {
+    pool_item item;
+    pool *p;
+    atomic_int *other_ran;
+    double limit_s;
+    int saw_other; /* other_ran was set when it returned */
+    atomic_int finished;
+} yielder;
+
+static void yield_work(pool_item *it)
+{
+    yielder *y = (yielder *)it;
+    const double until = clock_mono_s() + y->limit_s;
+    while (!atomic_load(y->other_ran) && clock_mono_s() < until) {
+        pool_yield(y->p);
+        sched_yield(); /* a step of the model it stands for */
+    }
+    y->saw_other = atomic_load(y->other_ran);
+    atomic_store(&y->finished, 1);
+}
+
+typedef struct flagger {
+    pool_item item;
+    atomic_int *flag;
+} flagger;
+
+static void flag_work(pool_item *it)
+{
+    atomic_store(((flagger *)it)->flag, 1);
+}
+
+/* One worker: a's long item yields to b's waiting one (run in its place,
+ * before a's ends); never to more of a's own; nor to b's when its cost
+ * does not fit the budget now (it runs after, reserved). */
+static void test_preemption(void)
+{
+    static const struct { const char *client; size_t cost; int in_place; } cases[] = {
+        {"b", 0, 1}, {"a", 0, 0}, {"b", 500, 0}, {"b", 300, 1}};
+    for (size_t k = 0; k < sizeof cases / sizeof cases[0]; k++) {
+        pool *p;
+        CHECK(pool_create(1, 8, &p) == 0);
+        budget *b = budget_create(1000);
+        pool_attach_budget(p, b);
+        CHECK(budget_try_reserve(b, 600) == 0); /* held elsewhere: 400 left */
+        atomic_int ran = 0;
+        yielder y = {.item.work = yield_work, .p = p, .other_ran = &ran,
+                     .limit_s = cases[k].in_place ? 30 : 0.3}; /* 30 s: a hang detector */
+        flagger f = {.item.work = flag_work, .flag = &ran};
+        const pool_batch_opts oa = {.client = "a"}, ob = {.client = cases[k].client, .cost = cases[k].cost};
+        pool_item *ya = &y.item, *fb = &f.item;
+        CHECK(pool_submit_fair(p, &oa, &ya, 1) == 0);
+        CHECK(pool_submit_fair(p, &ob, &fb, 1) == 0);
+        if (cases[k].cost > 400) { /* once a has given up waiting, b fits */
+            while (!atomic_load(&y.finished))
+                sched_yield();
+            budget_release(b, 600);
+        }
+        CHECK(pool_wait_idle(p, 60000) == 0);
+        pool_stats st;
+        pool_get_stats(p, &st);
+        CHECK(y.saw_other == cases[k].in_place);
+        CHECK(st.preemptions == (unsigned long long)cases[k].in_place);
+        CHECK(atomic_load(&ran) == 1 && st.completed == 2);
+        if (fb->reserved)
+            budget_release(b, fb->reserved);
+        pool_destroy(p);
+        if (cases[k].cost <= 400)
+            budget_release(b, 600);
+        CHECK(budget_destroy(b) == 0);
+    }
+}
+
 int main(void)
 {
     test_many_submitters();
     test_bounds_and_fifo();
     test_fair_order_and_caps();
     test_budget_admission();
+    test_preemption();
     return check_summary("test_pool");
 }
