@@ -13,6 +13,10 @@ For each binary, in one run, with default flags except as said:
            each) send 600 kB of a 1 MiB body and stop; once the server has
            read it all (at most 8 s: within the rate window, the uploads
            still held), the victim POSTs a 118-byte simulate TRIES times.
+  neighbour  --workers 2; 127.0.3.1 sends 4 compares of three ~1.3 s
+           models (t_end 90, 1 kHz sine torques); once both workers are
+           busy, a student on 127.0.3.2 POSTs the 118-byte simulate TRIES
+           times, one after another.
 
 Prints per binary and scenario: the victim's tries served 200 (and within
 1 s), its slowest and median seconds, and what the server's /metrics said
@@ -93,7 +97,7 @@ def summary(name, results, extra):
     fast = sum(1 for st, t in results if st == 200 and t < 1.0)
     secs = sorted(t for _, t in results)
     codes = sorted({st for st, _ in results})
-    print(f"  {name:8} served {ok}/{len(results)} ({fast} within 1 s), statuses {codes}, "
+    print(f"  {name:9} served {ok}/{len(results)} ({fast} within 1 s), statuses {codes}, "
           f"median {secs[len(secs) // 2]:.3f} s, slowest {secs[-1]:.3f} s; {extra}", flush=True)
 
 
@@ -213,6 +217,43 @@ def run_uploads(binary):
             f"{'n/a' if share is None else share >> 20} MiB")
 
 
+HEAVY = (b'{"models":["exact","approximate","approximate_nonholonomic"],"t_end":90,"samples":3,'
+         b'"torques":{"type":"sine","amplitude":[0.1,0.1,0.1,0.1],"frequency":[1000,1000,1000,1000]}}')
+
+
+def run_neighbour(binary):
+    proc, port = start_server(binary, ["--workers", "2"])
+    heavy = []
+    for _ in range(4):
+        s = connect(port, "127.0.3.1")
+        s.sendall(b"POST /api/v1/compare HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\n"
+                  b"Content-Length: %d\r\n\r\n" % len(HEAVY) + HEAVY)
+        heavy.append(s)
+    until = time.monotonic() + 10
+    while metrics(port).get("mecanum_workers_busy", 0) < 2 and time.monotonic() < until:
+        time.sleep(0.02)
+    results = []
+    for _ in range(TRIES):
+        t0 = time.monotonic()
+        try:
+            s = connect(port, "127.0.3.2", 60)
+            s.sendall(b"POST /api/v1/simulate HTTP/1.1\r\nHost: x\r\nConnection: close\r\n"
+                      b"Content-Type: application/json\r\nContent-Length: %d\r\n\r\n" % len(SMALL) + SMALL)
+            data = b""
+            while chunk := s.recv(1 << 16):
+                data += chunk
+            s.close()
+            results.append((int(data.split()[1]) if data.startswith(b"HTTP/1.") else 0, time.monotonic() - t0))
+        except OSError:
+            results.append((0, time.monotonic() - t0))
+    m = metrics(port)
+    for s in heavy:
+        s.close()
+    proc.kill()
+    proc.wait()
+    summary("neighbour", results, f"preemptions {m.get('mecanum_pool_preemptions_total', 'n/a')}")
+
+
 def main():
     if len(sys.argv) < 2:
         raise SystemExit(__doc__)
@@ -223,6 +264,7 @@ def main():
         print(binary, flush=True)
         run_trickle(binary)
         run_uploads(binary)
+        run_neighbour(binary)
     print(f"# load after {os.getloadavg()[0]:.2f}", flush=True)
 
 

@@ -7,7 +7,8 @@
  *     send their headers and then a body byte at a time, reconnecting when
  *     closed.  A victim on its own address gets a 501-sample simulation
  *     within VICTIM_LIMIT_S, every try (conn_guard.h: a connection making
- *     no progress is evictable in any phase).
+ *     no progress is evictable in any phase, and an attacker's reconnect
+ *     closes itself rather than another attacker's socket).
  *  2. Half-finished uploads hold the memory budget: sockets from 3
  *     addresses each send most of a 1 MiB body and stop.  The victim's
  *     small simulation is served every try, and the bodies' share of the
@@ -161,12 +162,13 @@ static void test_trickled_bodies(void)
     atomic_store(&t.stop, 1);
     pthread_join(th, NULL);
     const long evicted = http_metric(s.port, EVICTED);
+    const long refused = http_metric(s.port, "mecanum_connections_closed_total{reason=\"table_full\"}");
     printf("# trickled bodies: %d sockets from %d addresses (table %d, %ld open), %ld reconnects; victim served %d of %d "
-           "within %.0f s, slowest %.3f s; %ld evicted\n",
-           opened, ADDRESSES, TABLE, full, atomic_load(&t.reconnects), served, TRIES, VICTIM_LIMIT_S, worst, evicted);
+           "within %.0f s, slowest %.3f s; %ld evicted, %ld new ones closed (table full)\n",
+           opened, ADDRESSES, TABLE, full, atomic_load(&t.reconnects), served, TRIES, VICTIM_LIMIT_S, worst, evicted, refused);
     CHECK(opened == SOCKETS);
     CHECK(served == TRIES);
-    CHECK(evicted > 0);
+    CHECK(evicted > 0 && refused > 0); /* the victim made room; the attackers closed their own */
     for (int i = 0; i < SOCKETS; i++)
         if (t.fds[i] >= 0)
             close(t.fds[i]);

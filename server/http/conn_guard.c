@@ -309,14 +309,18 @@ static addr_slot *addr_slot_of(conn_guard *g, const uint8_t bytes[16])
 }
 
 /*
- * Under g->lock: closes the connection with the highest deficit times the
- * number of connections its address has open, in any phase but waiting for
- * its work (a table full of trickled bodies is no better than one full of
- * trickled headers).  One that keeps up with the rate is spared; of two
- * equally behind, the one whose address holds more goes first, so a client
- * alone on its address is the last to go however fast others reconnect.
+ * Under g->lock, for the new connection `fresh` (not yet in the list):
+ * closes the connection with the highest deficit times the number of
+ * connections its address has open, in any phase but waiting for its work
+ * (a table full of trickled bodies is no better than one full of trickled
+ * headers).  One that keeps up with the rate is spared; of two equally
+ * behind, the one whose address holds more goes first, so a client alone
+ * on its address is the last to go.  But if fresh's address has others
+ * open and, with fresh, holds at least as many as that one's, fresh is
+ * closed instead: attackers reconnecting close themselves, not each other,
+ * and make no churn for everyone else.
  */
-static void evict_slowest(conn_guard *g)
+static void evict_slowest(conn_guard *g, conn_track *fresh)
 {
     const double now = clock_mono_s();
     if (++g->scan == 0) /* wrapped: no slot may look current */
@@ -337,7 +341,13 @@ static void evict_slowest(conn_guard *g)
             worst_score = score;
         }
     }
-    if (worst)
+    if (!worst)
+        return;
+    const addr_slot *mine = addr_slot_of(g, fresh->peer.bytes);
+    const unsigned theirs = worst->slot ? worst->slot->count : 1;
+    if (mine && mine->count > 0 && mine->count + 1 >= theirs)
+        kill_track(fresh, CONN_REFUSED_FULL);
+    else
         kill_track(worst, CONN_EVICTED);
 }
 
@@ -364,7 +374,7 @@ static void on_started(conn_guard *g, struct MHD_Connection *c, void **socket_co
     ms_mutex_lock(&g->lock);
     const unsigned reserve = g->cfg.max_connections / 16 > 8 ? g->cfg.max_connections / 16 : 8;
     if (g->open + reserve >= g->cfg.max_connections)
-        evict_slowest(g);
+        evict_slowest(g, t);
     t->next = g->head;
     if (g->head)
         g->head->prev = t;

@@ -42,8 +42,10 @@
  *     has open.  A client moving at least min_rate is never chosen; of two
  *     tricklers the older goes first; and a client alone on its address
  *     goes only after every address with n connections has none left more
- *     than 1/n as far behind, so attackers reconnecting fast close each
- *     other's sockets, not a bystander's.
+ *     than 1/n as far behind.  A new connection whose address has others
+ *     open and would hold at least as many as the chosen one's is closed
+ *     itself instead (table_full): attackers reconnecting fast close their
+ *     own new sockets, not each other's, nor a bystander's.
  *
  * Threads: conn_guard_notify and the conn_track_* calls run on MHD's
  * thread; the watchdog thread only reads tracks and shuts sockets down.

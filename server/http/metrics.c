@@ -186,6 +186,7 @@ void metrics_write_warm_cache(outbuf *b, const warm_cache_stats *w)
 
 static const char *const conn_event_names[CONN_EVENT_COUNT] = {
     "per_address_limit", "header_timeout", "idle_timeout", "slow_upload", "slow_download", "evicted",
+    "table_full",
 };
 static atomic_ullong conn_events[CONN_EVENT_COUNT];
 static const unsigned library_statuses[] = {400, 413, 414, 431, 500, 505};

@@ -33,7 +33,9 @@ typedef enum metrics_conn_event {
     CONN_DROPPED_IDLE,        /* keep-alive connection idle past --connection-timeout */
     CONN_DROPPED_SLOW_UPLOAD, /* body slower than --min-rate over --rate-window */
     CONN_DROPPED_SLOW_DOWNLOAD, /* response read slower than --min-rate */
-    CONN_EVICTED,             /* oldest connection waiting for headers, closed to admit a new one */
+    CONN_EVICTED,             /* furthest behind the rate, closed to admit a new one (conn_guard.h) */
+    CONN_REFUSED_FULL,        /* a new one, closed at once: the table was full and its address held
+                               * at least as many as the one that would have made room */
     CONN_EVENT_COUNT
 } metrics_conn_event;
 void metrics_count_conn_event(metrics_conn_event e);
