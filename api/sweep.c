@@ -492,3 +492,15 @@ int sweep_write_json(outbuf *b, const sweep *s)
     outbuf_putc(b, '}');
     return outbuf_failed(b) ? -ENOMEM : 0;
 }
+
+unsigned long long sweep_base_key(const sweep *s)
+{
+    char *text = s->base ? cJSON_PrintUnformatted(s->base) : NULL;
+    if (!text)
+        return 0;
+    unsigned long long h = 14695981039346656037ull;
+    for (const char *c = text; *c; c++)
+        h = (h ^ (unsigned char)*c) * 1099511628211ull;
+    cJSON_free(text);
+    return h ? h : 1;
+}

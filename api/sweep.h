@@ -101,4 +101,9 @@ int sweep_write_json(outbuf *b, const sweep *s);
 const char *sweep_metric_name(sweep_metric m);
 void sweep_free(sweep *s);
 
+/* A fingerprint of the base request (FNV-1a of its compact JSON): sweeps
+ * with equal keys run the same compare at every point but for the swept
+ * values.  0 when out of memory (or no base). */
+unsigned long long sweep_base_key(const sweep *s);
+
 #endif

@@ -50,6 +50,8 @@ typedef struct sweep_job {
     double point_s;        /* running mean of this sweep's point wall seconds; 0: none
                             * timed yet.  Its own: points of two sweeps may differ
                             * a thousandfold (t_end, torques, samples, models). */
+    unsigned long long base_key; /* sweep_base_key: untimed, it is priced as a timed
+                                  * sweep of the same base is (0: never) */
     unsigned retry_after_s; /* BY_REFUSAL: the estimate given back */
     char *result;          /* async, SWEEP_DONE: the encoded grid */
     size_t result_len;
@@ -177,16 +179,28 @@ static sweep_job *pick(sweep_jobs *m)
     return best;
 }
 
+/* Under the lock: j's measured point time, or else that of a timed sweep
+ * of the same base (a class running one scenario); 0 if none. */
+static double point_time(const sweep_jobs *m, const sweep_job *j)
+{
+    if (j->point_s > 0 || j->base_key == 0)
+        return j->point_s;
+    for (const sweep_job *o = m->jobs; o; o = o->next_job)
+        if (o->base_key == j->base_key && o->point_s > 0)
+            return o->point_s;
+    return 0;
+}
+
 /* Under the lock: seconds until j would be done, serving first every
- * sweep that goes before it, each at its own measured point time over the
- * pool's workers.  A sweep none of whose points has been timed counts 0:
- * the estimate is a lower bound, never another sweep's cost lent to it. */
+ * sweep that goes before it, each at its own point time (point_time) over
+ * the pool's workers.  A sweep with none counts 0: the estimate is a
+ * lower bound, never the cost of an unlike sweep lent to it. */
 static double expected_finish_s(const sweep_jobs *m, const sweep_job *j)
 {
     double s = 0;
     for (const sweep_job *o = m->jobs; o; o = o->next_job)
         if (o == j || (wants_points(o) && goes_before(o, j)))
-            s += (double)(o->points - o->done) * o->point_s;
+            s += (double)(o->points - o->done) * point_time(m, o);
     return s / (double)m->nworkers;
 }
 
@@ -529,6 +543,7 @@ int sweep_jobs_submit(sweep_jobs *m, sweep *s, const char *client, double arrive
         return -EIO;
     }
     j->points = s->points;
+    j->base_key = sweep_base_key(s); /* outside the lock: a print of the base */
     j->created = arrived > 0 ? arrived : clock_mono_s(); /* the deadline counts from here */
     ms_mutex_lock(&m->lock);
     int rc = submit_refusal(m, is_async(j), j->client);

@@ -22,9 +22,11 @@
  * its deadline behind the sweeps due before it is refused (503 busy with the
  * estimate) instead of failing everyone at the deadline: before it starts
  * if the sweeps ahead alone cannot, else once its own points are timed and
- * it overshoots by a quarter.  A sweep's points are never priced at another
- * sweep's: a light sweep after a heavy one is not refused for the heavy
- * one's cost.
+ * it overshoots by a quarter.  A sweep's points are never priced at an
+ * unlike sweep's: a light sweep after a heavy one is not refused for the
+ * heavy one's cost; one not yet timed is priced as a timed sweep of the
+ * same base is (sweep_base_key), so a class running one scenario is
+ * refused up front when it cannot all finish in time.
  * When the pool's queue is full, the dispatcher retries a few ms later.
  *
  * Lock rule: one mutex guards the job list, every job's counters and status,
