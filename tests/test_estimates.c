@@ -14,8 +14,8 @@
  *     (failed, deadline_exceeded) by 3 s from its arrival, not 3 s after
  *     its decode started.
  *  3. A sweep's estimate is its own (defect 6): after a heavy synchronous
- *     sweep is refused as hopeless (48 points of ~0.15 s, --deadline 3), a
- *     light one (24 points of a few ms) on the idle server is served 200,
+ *     sweep is refused as hopeless (96 points of ~0.3 s, --deadline 10), a
+ *     light one (96 points of a few ms) on the idle server is served 200,
  *     not refused with the heavy sweep's time per point.
  *
  * The waits are on /metrics or on replies; the one timed hold (1.5 s) is
@@ -42,14 +42,17 @@ static const char *binary;
 #define SLOW_BASE "{\"models\":[\"exact\",\"approximate\",\"approximate_nonholonomic\"],\"t_end\":70,\"samples\":3," \
                   "\"torques\":{\"type\":\"sine\",\"amplitude\":[0.1,0.1,0.1,0.1],\"frequency\":[1000,1000,1000,1000]}}"
 #define LIGHT "{\"torques\":{\"type\":\"constant\",\"values\":[0.05,0.25,-0.05,0.2]},\"t_end\":1,\"samples\":11}"
-/* 48 points of a ~0.15 s compare (unloaded), and 24 points of a few ms each */
+/* 96 points of a ~0.3 s compare (unloaded; several seconds under TSan on a
+ * loaded machine, still under the 10 s deadline, so that it is timed), and
+ * 96 points of a few ms each: at the heavy one's point time, ~29 s */
 #define OMEGAS "[0,0.01,0.02,0.03,0.04,0.05,0.06,0.07,0.08,0.09,0.1,0.11]"
-#define HEAVY_SWEEP "{\"base\":{\"models\":[\"exact\",\"approximate\",\"approximate_nonholonomic\"],\"t_end\":3," \
+#define XS "[0,1,2,3,4,5,6,7]"
+#define HEAVY_SWEEP "{\"base\":{\"models\":[\"exact\",\"approximate\",\"approximate_nonholonomic\"],\"t_end\":6," \
                     "\"samples\":3,\"torques\":{\"type\":\"sine\",\"amplitude\":[0.1,0.1,0.1,0.1],\"frequency\":" \
                     "[1000,1000,1000,1000]}},\"parameters\":[{\"path\":\"/initial/omega\",\"values\":" OMEGAS "}," \
-                    "{\"path\":\"/initial/x\",\"values\":[0,1,2,3]}]}"
+                    "{\"path\":\"/initial/x\",\"values\":" XS "}]}"
 #define LIGHT_SWEEP "{\"base\":" LIGHT ",\"parameters\":[{\"path\":\"/initial/omega\",\"values\":" OMEGAS \
-                    "},{\"path\":\"/initial/x\",\"values\":[0,1]}]}"
+                    "},{\"path\":\"/initial/x\",\"values\":" XS "}]}"
 /* one point of the same ~3 s compare */
 #define SLOW_SWEEP "{\"base\":" SLOW_BASE ",\"parameters\":[{\"path\":\"/initial/omega\",\"values\":[0]}]}"
 
@@ -226,7 +229,7 @@ static void test_est_wait_counts_running(void)
 static void test_sweep_estimate_is_its_own(void)
 {
     test_server s;
-    const char *args[] = {"--workers", "1", "--deadline", "3", "--quiet", NULL};
+    const char *args[] = {"--workers", "1", "--deadline", "10", "--quiet", NULL};
     CHECK(server_spawn(&s, binary, args) == 0);
     http_reply r;
     CHECK(http_post_json(s.port, "/api/v1/sweep", HEAVY_SWEEP, &r) == 0);
