@@ -1,6 +1,7 @@
 /* doc_replies.c - see doc_replies.h. */
 #include "doc_replies.h"
 
+#include <errno.h>
 #include <stdio.h>
 #include <string.h>
 
@@ -48,9 +49,9 @@ enum MHD_Result serve_cached_doc(request_state *rs, cached_doc *d, outbuf *body,
         r = reply_not_modified(len_of_200);
     } else {
         char *out = reply_body(d, gzipped, plain, &len);
-        r = out ? reply_create(rs, out, len) : NULL;
-        if (!r)
-            bulk_free(out);
+        r = NULL;
+        if (out && reply_create(rs, out, len, &r) == -EAGAIN) /* out is taken either way */
+            return reply_busy(rs);
     }
     if (!r)
         return MHD_NO;

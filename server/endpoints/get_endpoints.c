@@ -2,6 +2,7 @@
 #include "queue_status.h"
 #include "get_endpoints.h"
 
+#include <errno.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <time.h>
@@ -30,30 +31,25 @@ enum MHD_Result serve_static(request_state *rs, const char *url)
     int versioned = MHD_lookup_connection_value(rs->conn, MHD_GET_ARGUMENT_KIND, "v") != NULL;
     int status = static_not_modified(&f, header(rs, MHD_HTTP_HEADER_IF_NONE_MATCH),
                                      header(rs, MHD_HTTP_HEADER_IF_MODIFIED_SINCE)) ? 304 : 200;
-    char *gz = NULL;
-    size_t gz_len = 0;
+    const static_gz *gz = NULL;
     const int gzip = f.compressible && accepts_gzip(header(rs, MHD_HTTP_HEADER_ACCEPT_ENCODING));
     if (status == 200 && gzip)
-        static_gzip(&f, &gz, &gz_len); /* on failure gz stays NULL: send it plain */
-    struct MHD_Response *r;
+        gz = static_gzip(&f); /* NULL: not cached, send it plain */
+    struct MHD_Response *r = NULL;
     if (status == 304) {
         close(f.fd);
         size_t len_of_200 = (size_t)f.size;
+        size_t gz_len;
         if (gzip && static_gzip_size(&f, &gz_len) == 0)
             len_of_200 = gz_len;
         r = reply_not_modified(len_of_200);
-    } else if (gz) {
-        close(f.fd);
-        r = MHD_create_response_from_buffer_with_free_callback(gz_len, gz, bulk_free);
     } else {
-        r = MHD_create_response_from_fd((uint64_t)f.size, f.fd);
+        int rc = reply_file_response(rs, f.fd, (size_t)f.size, gz, &r);
+        if (rc == -EAGAIN)
+            return reply_busy(rs);
     }
-    if (!r) {
-        if (status == 200 && !gz)
-            close(f.fd);
-        bulk_free(gz);
+    if (!r)
         return MHD_NO;
-    }
     reply_add_common_headers(s, r, status == 304 ? NULL : f.content_type);
     MHD_add_response_header(r, MHD_HTTP_HEADER_CACHE_CONTROL, static_cache_control(&f, versioned));
     MHD_add_response_header(r, MHD_HTTP_HEADER_ETAG, f.etag);
@@ -64,7 +60,7 @@ enum MHD_Result serve_static(request_state *rs, const char *url)
     if (gz)
         MHD_add_response_header(r, MHD_HTTP_HEADER_CONTENT_ENCODING, "gzip");
     rs->status = status;
-    rs->bytes = status == 304 ? 0 : gz ? gz_len : (size_t)f.size;
+    rs->bytes = status == 304 ? 0 : gz ? gz->len : (size_t)f.size;
     return reply_queue(rs, (unsigned)status, r);
 }
 

@@ -16,6 +16,19 @@
  * It is queued at once, closing the connection, when the client waits for
  * it (Expect: 100-continue), when the body is known to be longer than the
  * discard bound, or when the framing is unknown (rs->must_close).
+ *
+ * One sender for every body (send_owned, send_prepared, static files):
+ * a body of 64 kB or more is handed to MHD through a reader that reports
+ * its progress to the connection guard, so the slow-download rule
+ * (conn_guard.h) sees every kind of reply, and it holds a budget
+ * reservation (budget.h) of what it keeps in memory (its own buffer, unless
+ * shared, and MHD's copy block) until MHD frees it: sent, or the
+ * connection dropped.  A reply made on MHD's thread (a static file, a GET,
+ * a kept job result) is admitted against the budget there and answered
+ * 503 busy when it does not fit; a reply of work the pool admitted takes
+ * over the request's reservation (rs->reserved) and is counted even past
+ * the limit, since its memory is held already.  Smaller bodies are sent
+ * as MHD takes them, outside both rules.
  */
 #ifndef MECANUM_REPLIES_H
 #define MECANUM_REPLIES_H
@@ -33,11 +46,10 @@ void reply_drop_deferred(request_state *rs);
  * every 503 says when to retry. */
 #define RETRY_AFTER_DEFAULT_S "2"
 
-/* A response for `body` (len bytes of bulk memory, taken; freed by MHD),
- * through a progress-reporting reader when it is large enough for the
- * slow-reader rule (conn_guard.h).  NULL when out of memory (body not
- * freed). */
-struct MHD_Response *reply_create(request_state *rs, char *body, size_t len);
+/* A response for `body` (len bytes of bulk memory, taken, also on
+ * failure), through the one sender above.  Returns 0 with *out, -EAGAIN
+ * (the budget cannot hold it now: reply_busy) or -ENOMEM. */
+int reply_create(request_state *rs, char *body, size_t len, struct MHD_Response **out);
 
 /*
  * The response for a 304.  libmicrohttpd 0.9.75 puts a Content-Length on
@@ -59,6 +71,15 @@ void reply_add_common_headers(const server *s, struct MHD_Response *r, const cha
  * failure) with `status` and one optional extra header. */
 enum MHD_Result send_owned(request_state *rs, int status, const char *type, char *body, size_t len,
                            const char *extra_name, const char *extra_value);
+/* A static file's body for MHD: the file fd of len bytes, or, when gz is
+ * not NULL, the cached gzip stream gz (a reference, sent without a copy;
+ * fd is closed).  Both pass to the response, also on failure.  Returns 0
+ * with *out, -EAGAIN (the budget cannot hold it now: reply_busy) or
+ * -ENOMEM. */
+int reply_file_response(request_state *rs, int fd, size_t len, const static_gz *gz, struct MHD_Response **out);
+/* 503 busy: the budget cannot hold the reply now. */
+enum MHD_Result reply_busy(request_state *rs);
+
 /* Queues the contents of b (emptied). */
 enum MHD_Result send_buf(request_state *rs, int status, const char *type, outbuf *b,
                          const char *extra_name, const char *extra_value);

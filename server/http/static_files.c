@@ -172,14 +172,13 @@ const char *static_cache_control(const static_file *f, int versioned)
 typedef struct gz_entry {
     char *key; /* real path */
     long long size, mtime_ns;
-    char *data;
-    size_t len;
+    static_gz *gz; /* the cache's reference */
     unsigned long long used; /* for least-recently-used eviction */
 } gz_entry;
 
 static ms_mutex gz_lock = MS_MUTEX_INITIALIZER(LOCK_LEAF, "static gzip");
 static gz_entry gz_cache[STATIC_GZIP_CACHE_ENTRIES];
-static size_t gz_bytes;
+static size_t gz_bytes; /* the cached streams' bytes */
 static unsigned long long gz_clock;
 
 static gz_entry *gz_find(const static_file *f)
@@ -192,11 +191,18 @@ static gz_entry *gz_find(const static_file *f)
     return NULL;
 }
 
+void static_gz_drop(const static_gz *gz)
+{
+    static_gz *g = (static_gz *)gz; /* const for the readers; the count is ours */
+    if (g && atomic_fetch_sub_explicit(&g->refs, 1, memory_order_acq_rel) == 1)
+        free(g);
+}
+
 static void gz_drop(gz_entry *e)
 {
-    gz_bytes -= e->len;
+    gz_bytes -= e->gz->len;
     free(e->key);
-    free(e->data);
+    static_gz_drop(e->gz);
     memset(e, 0, sizeof *e);
 }
 
@@ -218,14 +224,17 @@ static void gz_keep(const static_file *f, const char *data, size_t len)
                 oldest = e;
         }
         if (free_slot && gz_bytes + len <= STATIC_GZIP_CACHE_BYTES) {
-            char *key = strdup(f->real), *copy = malloc(len);
+            char *key = strdup(f->real);
+            static_gz *copy = malloc(sizeof *copy + len);
             if (!key || !copy) {
                 free(key);
                 free(copy);
                 return;
             }
-            memcpy(copy, data, len);
-            *free_slot = (gz_entry){key, (long long)f->size, f->mtime_ns, copy, len, ++gz_clock};
+            atomic_init(&copy->refs, 1);
+            copy->len = len;
+            memcpy(copy->data, data, len);
+            *free_slot = (gz_entry){key, (long long)f->size, f->mtime_ns, copy, ++gz_clock};
             gz_bytes += len;
             return;
         }
@@ -267,24 +276,18 @@ static int compress_file(const static_file *f, char **out, size_t *len)
     return rc;
 }
 
-int static_gzip(const static_file *f, char **out, size_t *len)
+const static_gz *static_gzip(const static_file *f)
 {
     ms_mutex_lock(&gz_lock);
     gz_entry *e = gz_find(f);
-    int rc = -ENOMEM;
+    static_gz *gz = NULL;
     if (e) {
         e->used = ++gz_clock;
-        *out = bulk_alloc(e->len);
-        if (*out) {
-            memcpy(*out, e->data, e->len);
-            *len = e->len;
-            rc = 0;
-        }
-        ms_mutex_unlock(&gz_lock);
-        return rc;
+        gz = e->gz;
+        atomic_fetch_add_explicit(&gz->refs, 1, memory_order_relaxed); /* the cache holds one: never 0 here */
     }
     ms_mutex_unlock(&gz_lock);
-    return -EAGAIN; /* not compressed at start: sent plain (never compressed here) */
+    return gz; /* NULL: not compressed at start, sent plain (never compressed here) */
 }
 
 int static_gzip_size(const static_file *f, size_t *len)
@@ -292,7 +295,7 @@ int static_gzip_size(const static_file *f, size_t *len)
     ms_mutex_lock(&gz_lock);
     gz_entry *e = gz_find(f);
     if (e)
-        *len = e->len;
+        *len = e->gz->len;
     ms_mutex_unlock(&gz_lock);
     return e ? 0 : -EAGAIN;
 }

@@ -24,12 +24,14 @@
  * mtime); static_gzip() only looks a file up, so no request compresses on
  * MHD's thread (plotly.min.js took 141-222 ms there, issue 23).  A file
  * edited after start, or one the cache could not hold, is sent plain until
- * the next start.  The cache has one mutex, held only inside these two and
- * never together with any other lock.
+ * the next start.  A reply holds its stream by reference (static_gz), so
+ * a thousand readers of plotly share one copy.  The cache has one mutex,
+ * held only inside these functions and never together with any other lock.
  */
 #ifndef MECANUM_STATIC_FILES_H
 #define MECANUM_STATIC_FILES_H
 
+#include <stdatomic.h>
 #include <stddef.h>
 #include <sys/types.h>
 
@@ -80,14 +82,27 @@ int etag_listed(const char *list, const char *tag);
 const char *static_cache_control(const static_file *f, int versioned);
 
 /*
- * The gzip'd content of f from the cache, as a copy in bulk memory the
- * caller releases with bulk_free (*out, *len; model/bulk.h).  Returns 0,
- * -ENOMEM, or -EAGAIN when this version of f was not compressed at start
- * (send it plain).
+ * A cached gzip stream, shared by reference: the cache holds one
+ * reference and every reply that sends it holds one; the last
+ * static_gz_drop frees it (a version replaced by a later static_gzip_warm
+ * lives on until its last reply is sent).  data is immutable.  refs is
+ * this module's.
  */
-int static_gzip(const static_file *f, char **out, size_t *len);
+typedef struct static_gz {
+    atomic_size_t refs;
+    size_t len;
+    char data[];
+} static_gz;
 
-/* The length static_gzip() would give, without the copy; 0 or -EAGAIN. */
+/*
+ * The gzip'd content of f from the cache, as a new reference the caller
+ * gives back with static_gz_drop (any thread); NULL when this version of f
+ * was not compressed at start (send it plain).  Copies nothing.
+ */
+const static_gz *static_gzip(const static_file *f);
+void static_gz_drop(const static_gz *gz);
+
+/* The length of the stream static_gzip() would give, without a reference; 0 or -EAGAIN. */
 int static_gzip_size(const static_file *f, size_t *len);
 
 /* At start, single-threaded: compresses every compressible file under r

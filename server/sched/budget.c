@@ -43,7 +43,7 @@ budget *budget_create(size_t limit)
 /* Takes `bytes` if they fit; lock held. */
 static int take_locked(budget *b, size_t bytes)
 {
-    if (bytes > b->limit - b->used)
+    if (b->used > b->limit || bytes > b->limit - b->used) /* over it after a budget_charge */
         return 0;
     b->used += bytes;
     if (b->used > b->peak)
@@ -83,6 +83,18 @@ int budget_reserve(budget *b, size_t bytes, long timeout_ms)
     }
     ms_mutex_unlock(&b->lock);
     return rc;
+}
+
+void budget_charge(budget *b, size_t bytes)
+{
+    if (bytes == 0)
+        return;
+    ms_mutex_lock(&b->lock);
+    b->used += bytes;
+    if (b->used > b->peak)
+        b->peak = b->used;
+    b->reservations++;
+    ms_mutex_unlock(&b->lock);
 }
 
 void budget_release(budget *b, size_t bytes)

@@ -55,6 +55,11 @@ int budget_try_reserve(budget *b, size_t bytes);
  * limit). Returns 0, -ETIMEDOUT, or -E2BIG at once when bytes > limit. */
 int budget_reserve(budget *b, size_t bytes, long timeout_ms);
 
+/* Counts `bytes` that are held already (a finished request's reply that
+ * its work did not reserve), even past the limit: the count stays true,
+ * and reservations wait until it is back under the limit. */
+void budget_charge(budget *b, size_t bytes);
+
 /* Gives back `bytes` earlier reserved and wakes waiting reservers. */
 void budget_release(budget *b, size_t bytes);
 
