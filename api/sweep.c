@@ -10,6 +10,7 @@
 #include "../model/divergence.h"
 #include "handler.h"
 #include "json_parse.h"
+#include "request_cost.h"
 #include "sweep_error.h"
 
 static const char *const metric_names[SWEEP_METRIC_COUNT] = {
@@ -449,6 +450,28 @@ int sweep_run_point(sweep *s, size_t k, api_error *err)
     for (int i = 0; i < DYN_MODEL_COUNT; i++)
         sim_result_free(&runs[i]);
     return rc;
+}
+
+size_t sweep_decode_cost_bytes(size_t len)
+{
+    return len * SWEEP_DECODE_BYTES_PER_BYTE;
+}
+
+size_t sweep_json_bound_bytes(size_t points)
+{
+    const size_t per_point = (2 * (DYN_MODEL_COUNT - 1) + 2) * 26 + 2 * (2 * (DYN_MODEL_COUNT - 1));
+    return 4096 + points * per_point; /* 4096: the names, paths and brackets around the grid */
+}
+
+size_t sweep_point_cost_bytes(const sweep *s, size_t k)
+{
+    api_request req;
+    api_error e;
+    size_t bytes = 0;
+    if (sweep_point_request(s, k, &req, &e) == 0)
+        bytes = api_request_solve_bytes(&req) + sweep_cell_errors_bytes(&req, metric_quantity[s->metric]);
+    api_request_free(&req);
+    return bytes;
 }
 
 /* "name":{model: [[row]...], ...} of the slots from `first` on. */

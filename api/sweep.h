@@ -79,6 +79,20 @@ int sweep_decode(const char *body, size_t len, const api_limits *lim, size_t max
 int sweep_decode_trusted(const char *body, size_t len, const api_limits *lim, size_t max_points, sweep *out,
                          api_error *err);
 
+/* Bytes decoding a body of len bytes holds at once, an upper bound for
+ * admission by cost (request_cost.h): the parse tree (a cJSON node, 64
+ * bytes and malloc's 16, per at least two bytes of text: 40 per byte), a
+ * point's copy of the base tree (the same again, at most) and the decoded
+ * axes and request (a double per two bytes: 4 per byte). */
+#define SWEEP_DECODE_BYTES_PER_BYTE 84
+size_t sweep_decode_cost_bytes(size_t len);
+
+/* The most bytes sweep_write_json writes for a sweep of `points` points:
+ * per point, at most 2 x (DYN_MODEL_COUNT - 1) cells and two axis values
+ * of at most 26 characters each (a shortest double and its separator), and
+ * a row's brackets. */
+size_t sweep_json_bound_bytes(size_t points);
+
 /* Builds point k's compare request into *out (released by the caller with
  * api_request_free, also on failure).  Returns 0, -EINVAL or -ENOMEM with
  * *err filled, naming the point. */
@@ -92,6 +106,14 @@ size_t sweep_slots(const sweep *s);
  * sweep_error.h, and stores its metrics and their error bars in the grid.  Returns 0
  * or a negative errno with *err filled (as api_run_model: 422, 504, 409...). */
 int sweep_run_point(sweep *s, size_t k, api_error *err);
+
+/* The most bytes sweep_run_point(s, k) holds at once: every model's result
+ * and solver states, the divergences, and one error-bar solve
+ * (sweep_error.h), for admission by cost (request_cost.h).  Builds the
+ * point's request to know it (the points of a sweep over /samples differ);
+ * 0 for a point that cannot be built (it fails at once when run).  Any
+ * thread, like sweep_run_point. */
+size_t sweep_point_cost_bytes(const sweep *s, size_t k);
 
 /* {"reference", "metric", "parameters": [paths], "axes": [[...]...],
  *  "grid": {model: [[row]...]}, "error": {model: [[row]...]}}

@@ -5,6 +5,7 @@
 #include <math.h>
 #include <string.h>
 
+#include "../model/simulate.h"
 #include "handler.h"
 
 /* Every d-th sample: for a quantity at t_end, the last one only; else the
@@ -49,6 +50,19 @@ static double run_gap(const sim_result *a, const sim_result *b, size_t d, sweep_
     }
     *size = big;
     return gap;
+}
+
+size_t sweep_cell_errors_bytes(const api_request *req, sweep_quantity q)
+{
+    sim_request loose = req->sim; /* read only: a shallow copy is enough */
+    loose.samples = (req->sim.samples - 1) / sample_stride(req->sim.samples, q) + 1;
+    size_t most = 0;
+    for (int i = 0; i < req->model_count; i++) {
+        const size_t states = loose.samples * (size_t)sim_state_size(&loose, req->models[i]) * sizeof(double);
+        const size_t bytes = sim_request_result_bytes(&loose, req->models[i]) + states;
+        most = bytes > most ? bytes : most;
+    }
+    return most;
 }
 
 int sweep_cell_errors(api_request *req, const sim_result *runs, sweep_quantity q, double *out, api_error *err)

@@ -58,4 +58,9 @@ typedef enum sweep_quantity { SWEEP_Q_FINAL_R = 0, SWEEP_Q_MAX_R, SWEEP_Q_PSI, S
  */
 int sweep_cell_errors(api_request *req, const sim_result *runs, sweep_quantity q, double *out, api_error *err);
 
+/* The most bytes sweep_cell_errors holds at once for *req beside the runs
+ * it is given: one second solve's result and solver states (they run one
+ * after another), for the model that needs the most. */
+size_t sweep_cell_errors_bytes(const api_request *req, sweep_quantity q);
+
 #endif

@@ -78,6 +78,14 @@ static void sweep_start_work(pool_item *item)
     sweep sw;
     int rc = sweep_decode(rs->body ? rs->body : "", rs->len, &s->cfg.limits, s->cfg.max_sweep_points, &sw, &err);
     body_release(rs);
+    budget_release(s->budget, item->reserved); /* the decode's peak is over; the sweep is the store's */
+    if (rc == 0 && !budget_could_fit(s->budget, sweep_point_cost_bytes(&sw, 0))) {
+        api_error_set(&err, 503, "over_budget", NULL,
+                      "a point of this sweep needs %zu MB, more than the server's memory budget of %zu MB; "
+                      "ask for fewer samples", sweep_point_cost_bytes(&sw, 0) >> 20, budget_limit(s->budget) >> 20);
+        sweep_free(&sw);
+        rc = -E2BIG;
+    }
     if (rc != 0) {
         set_error_resp(rs, &err, NULL);
         complete_async(rs);
@@ -162,6 +170,7 @@ enum MHD_Result start_sweep(request_state *rs)
     if (!sr)
         return out_of_memory(rs);
     sr->prefer_async = prefers_async(rs->conn);
+    rs->cost = sweep_decode_cost_bytes(rs->len);
     return submit_one(rs, &sr->work, sweep_start_work);
 }
 
@@ -208,6 +217,7 @@ static void remote_result_work(pool_item *item)
     char *body = NULL;
     size_t len = 0;
     int gzipped = 0;
+    rs->reserved = item->reserved; /* released with the reply, or by on_completed */
     if (atomic_load(&rs->cancel)) { /* the client hung up while it waited (conn_guard.h) */
         api_error e;
         api_error_set(&e, 499, "client_closed", NULL, "the client closed the connection; the work was stopped");
@@ -216,6 +226,9 @@ static void remote_result_work(pool_item *item)
         return;
     }
     int rc = job_store_result(&rs->srv->jobs, jr->job_id, &info, 0, &body, &len, &gzipped);
+    const size_t keep = rc == 0 && len < rs->reserved ? len : rc == 0 ? rs->reserved : 0;
+    budget_release(rs->srv->budget, rs->reserved - keep); /* the decode is over: only the body is held */
+    rs->reserved = keep;
     if (rc == 0) {
         rs->resp.status = 200;
         rs->resp.content_type = "application/json";
@@ -230,10 +243,21 @@ static void remote_result_work(pool_item *item)
     complete_async(rs);
 }
 
+/* A rebuild's cost before its record is read: the decode of the largest
+ * spec a replica accepts and the largest grid's JSON; never more than the
+ * whole budget (it could never start). */
+static size_t rebuild_cost_bytes(const server *s)
+{
+    const size_t bound = sweep_decode_cost_bytes(s->cfg.max_body) + sweep_json_bound_bytes(s->cfg.max_sweep_points);
+    const size_t limit = budget_limit(s->budget);
+    return bound < limit ? bound : limit;
+}
+
 enum MHD_Result start_remote_result(request_state *rs)
 {
     rs->work_started = 1;
     struct job_result_request *jr = rs->part;
+    rs->cost = rebuild_cost_bytes(rs->srv);
     return submit_one(rs, &jr->work, remote_result_work);
 }
 

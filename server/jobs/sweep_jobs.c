@@ -70,8 +70,17 @@ typedef struct point_item {
     size_t k;
 } point_item;
 
+/* Why a point that can never fit the budget fails its sweep. */
+static void over_budget_error(api_error *e, size_t k, size_t cost, const budget *b)
+{
+    api_error_set(e, 503, "over_budget", NULL,
+                  "point %zu of the sweep needs %zu MB, more than the server's memory budget of %zu MB; "
+                  "ask for fewer samples", k, cost >> 20, budget_limit(b) >> 20);
+}
+
 struct sweep_jobs {
     pool *workers;
+    budget *budget;        /* the pool's (NULL: none): points reserve their cost from it */
     sweep_jobs_config cfg;
     ms_mutex lock;
     pthread_cond_t wake;   /* a point finished, a job arrived or was cancelled, stop */
@@ -129,6 +138,8 @@ static void point_work(pool_item *item)
     const double t0 = clock_mono_s();
     int rc = sweep_run_point(&j->sw, pi->k, &e);
     const double took = clock_mono_s() - t0;
+    if (item->reserved) /* its results are gone: only the grid cells stay */
+        budget_release(m->budget, item->reserved);
     ms_mutex_lock(&m->lock);
     if (rc == 0)
         j->point_s = j->point_s > 0 ? (1 - POINT_EWMA) * j->point_s + POINT_EWMA * took : took;
@@ -249,7 +260,9 @@ static int dispatch(sweep_jobs *m)
         j->last_served = ++m->serial;
         j->status = SWEEP_RUNNING;
         ms_mutex_unlock(&m->lock);
-        const pool_batch_opts opts = {.client = j->points_key}; /* bounded by the window, not the budget */
+        /* the window bounds how many points wait; the budget, what the running ones hold */
+        const size_t cost = m->budget ? sweep_point_cost_bytes(&j->sw, pi->k) : 0;
+        const pool_batch_opts opts = {.client = j->points_key, .cost = cost};
         pool_item *item = &pi->item;
         int rc = pool_submit_fair(m->workers, &opts, &item, 1);
         ms_mutex_lock(&m->lock);
@@ -260,7 +273,13 @@ static int dispatch(sweep_jobs *m)
             m->inflight--;
             if (j->next == 0 && j->done == 0)
                 j->status = SWEEP_QUEUED;
+            if (rc == -E2BIG && j->reason == NOT_CANCELLED) { /* this point never fits: the sweep fails */
+                over_budget_error(&j->err, pi->k, cost, m->budget);
+                cancel_job(m, j, BY_ERROR);
+            }
             free(pi);
+            if (rc == -E2BIG)
+                continue;
             if (rc == -EAGAIN || rc == -EDQUOT || rc == -ENOMEM)
                 return 1;
             for (sweep_job *o = m->jobs; o; o = o->next_job) /* the pool is shutting down */
@@ -454,6 +473,7 @@ int sweep_jobs_create(pool *workers, const sweep_jobs_config *cfg, sweep_jobs **
     if (!m)
         return -ENOMEM;
     m->workers = workers;
+    m->budget = pool_budget(workers); /* attached before: start_workers */
     m->cfg = *cfg;
     pool_stats st;
     pool_get_stats(workers, &st);

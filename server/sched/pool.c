@@ -274,6 +274,14 @@ void pool_attach_budget(pool *p, budget *b)
     ms_mutex_unlock(&p->lock);
 }
 
+budget *pool_budget(pool *p)
+{
+    ms_mutex_lock(&p->lock);
+    budget *b = p->budget;
+    ms_mutex_unlock(&p->lock);
+    return b;
+}
+
 void pool_set_client_cap(pool *p, size_t batches)
 {
     ms_mutex_lock(&p->lock);

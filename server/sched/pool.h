@@ -94,6 +94,10 @@ int pool_create(size_t workers, size_t capacity, pool **out);
 
 /* Attach before the first submit; the budget must outlive the pool. */
 void pool_attach_budget(pool *p, budget *b);
+/* The attached budget (NULL: none), for submitters that release what
+ * their items were reserved.  Takes the pool's lock: call it with none of
+ * the caller's held. */
+budget *pool_budget(pool *p);
 
 /* Most batches one client may have waiting (0: no cap, the default). */
 void pool_set_client_cap(pool *p, size_t batches);

@@ -46,6 +46,7 @@ typedef struct rpoint {
     struct redis_jobs *r;
     rjob *job;
     size_t k;
+    size_t cost;         /* bytes its run holds (sweep_point_cost_bytes), reserved by the pool */
     char entry[48];      /* its stream entry id */
     int rc;              /* sweep_run_point's, filled by the worker */
     api_error err;

@@ -19,6 +19,8 @@ static void point_work(pool_item *item)
     rpoint *p = (rpoint *)item;
     redis_jobs *r = p->r;
     p->rc = sweep_run_point(&p->job->sw, p->k, &p->err);
+    if (item->reserved) /* its results are gone: only the cells, written back, stay */
+        budget_release(pool_budget(r->workers), item->reserved);
     ms_mutex_lock(&r->lock);
     r->in_pool--;
     p->next = r->done;
@@ -33,7 +35,7 @@ static int submit_point(redis_jobs *r, rpoint *p)
     ms_mutex_lock(&r->lock);
     r->in_pool++;
     ms_mutex_unlock(&r->lock);
-    const pool_batch_opts opts = {.client = p->job->points_key};
+    const pool_batch_opts opts = {.client = p->job->points_key, .cost = p->cost};
     pool_item *item = &p->item;
     int rc = pool_submit_fair(r->workers, &opts, &item, 1);
     if (rc != 0) {
@@ -64,6 +66,15 @@ static int take_entry(redis_jobs *r, rjob *j, const char *entry, size_t k, long 
         if (redis_job_fail(r, j, &e) != 0)
             return -ENOTCONN;
     }
+    const budget *b = pool_budget(r->workers);
+    const size_t cost = b && !j->ended && k < j->sw.points ? sweep_point_cost_bytes(&j->sw, k) : 0;
+    if (b && !budget_could_fit(b, cost)) { /* never runs here: fail the job rather than wait forever */
+        api_error_set(&e, 503, "over_budget", NULL,
+                      "point %zu of the sweep needs %zu MB, more than the server's memory budget of %zu MB; "
+                      "ask for fewer samples", k, cost >> 20, budget_limit(b) >> 20);
+        if (redis_job_fail(r, j, &e) != 0)
+            return -ENOTCONN;
+    }
     if (j->ended || k >= j->sw.points) {
         atomic_fetch_add(&r->skipped, 1);
         return redis_entry_ack(r, j, entry);
@@ -75,6 +86,7 @@ static int take_entry(redis_jobs *r, rjob *j, const char *entry, size_t k, long 
     p->r = r;
     p->job = j;
     p->k = k;
+    p->cost = cost;
     snprintf(p->entry, sizeof p->entry, "%s", entry);
     p->next_taken = r->taken;
     r->taken = p;
