@@ -21,7 +21,7 @@ ctest --test-dir build-asan --output-on-failure -j"$jobs"
 
 echo "== TSan: pool, budget, warm memory, fair queue, server, sweeps, scheduling, queue place, estimates, strict HTTP, many addresses, Redis"
 BUILD_DIR=build-tsan scripts/build.sh -DCMAKE_C_COMPILER=clang -DMECANUM_SANITIZE=thread
-TSAN_OPTIONS=halt_on_error=1 ctest --test-dir build-tsan --output-on-failure -R 'test_pool|test_budget|test_warm|test_fair_queue|test_server|test_sweeps|test_sched|test_queue_place|test_estimates|test_strict_http|test_crowd|test_redis'
+TSAN_OPTIONS=halt_on_error=1 ctest --test-dir build-tsan --output-on-failure -R 'test_admission|test_pool|test_budget|test_warm|test_fair_queue|test_server|test_sweeps|test_sched|test_queue_place|test_estimates|test_strict_http|test_crowd|test_redis'
 
 echo "== fuzzing, ${FUZZ_SECONDS:-60} s per target"
 BUILD_DIR=build-fuzz scripts/build.sh -DCMAKE_C_COMPILER=clang -DMECANUM_SANITIZE=address -DMECANUM_FUZZ=ON -DBUILD_TESTING=OFF

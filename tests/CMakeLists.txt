@@ -65,6 +65,11 @@ add_test(NAME test_hardening COMMAND test_hardening $<TARGET_FILE:mecanum-server
          ${CMAKE_CURRENT_SOURCE_DIR}/validation_cases.tsv)
 set_tests_properties(test_hardening PROPERTIES TIMEOUT 300)
 
+add_executable(test_admission test_admission.c http_client.c)
+target_link_libraries(test_admission PRIVATE mecanum_api CURL::libcurl Threads::Threads m)
+add_test(NAME test_admission COMMAND test_admission $<TARGET_FILE:mecanum-server>)
+set_tests_properties(test_admission PROPERTIES TIMEOUT 300)
+
 add_executable(test_sweeps test_sweeps.c http_client.c)
 target_link_libraries(test_sweeps PRIVATE mecanum_api CURL::libcurl Threads::Threads m)
 add_test(NAME test_sweeps COMMAND test_sweeps $<TARGET_FILE:mecanum-server>)
