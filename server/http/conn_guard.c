@@ -42,6 +42,8 @@ struct conn_track {
     atomic_llong phase_us; /* when the phase began, clock_mono_s in microseconds */
     atomic_ullong progress; /* bytes received in PH_RECEIVING, position in PH_SENDING */
     atomic_ullong total;    /* response bytes in PH_SENDING */
+    atomic_int draining;    /* PH_SENDING after the request completed: MHD has every
+                             * byte, the socket's send queue does not yet */
     /* the watchdog's, under g->lock */
     int killed;
     double win_start;
@@ -75,6 +77,7 @@ static long long now_us(void)
 
 static void set_phase(conn_track *t, phase p)
 {
+    atomic_store_explicit(&t->draining, 0, memory_order_relaxed);
     atomic_store_explicit(&t->progress, 0, memory_order_relaxed);
     atomic_store_explicit(&t->phase_us, now_us(), memory_order_relaxed);
     atomic_store_explicit(&t->phase, (int)p, memory_order_release);
@@ -110,6 +113,25 @@ static unsigned long long transfer_progress(const conn_track *t, int p)
     (void)p;
 #endif
     return prog;
+}
+
+/* Under g->lock: a drained reply's connection becomes idle.  MHD's thread
+ * may start the next request meanwhile: the compare-and-swap leaves its
+ * phase alone, and a phase_us stored here just before is harmless. */
+static int drained(conn_track *t)
+{
+    int unsent = 0;
+#ifdef SIOCOUTQ
+    if (t->fd >= 0 && ioctl(t->fd, SIOCOUTQ, &unsent) != 0)
+        unsent = 0;
+#endif
+    if (unsent > 0)
+        return 0;
+    atomic_store_explicit(&t->phase_us, now_us(), memory_order_relaxed);
+    int sending = PH_SENDING;
+    atomic_compare_exchange_strong_explicit(&t->phase, &sending, PH_IDLE, memory_order_acq_rel,
+                                            memory_order_relaxed);
+    return 1;
 }
 
 /* Under g->lock: the rate rule for one track in a transfer phase. */
@@ -180,6 +202,8 @@ static void check_all(conn_guard *g)
             kill_track(t, CONN_DROPPED_HEADERS);
         else if (p == PH_IDLE && since > g->cfg.idle_timeout_s)
             kill_track(t, CONN_DROPPED_IDLE);
+        else if (p == PH_SENDING && atomic_load_explicit(&t->draining, memory_order_acquire) && drained(t))
+            continue;
         else if ((p == PH_RECEIVING || p == PH_SENDING) && g->cfg.min_rate > 0)
             check_rate(g, t, p, now);
         else if (p == PH_WAITING)
@@ -503,5 +527,11 @@ void conn_track_request_done(conn_track *t)
     if (!t)
         return;
     set_on_hangup(t, NULL); /* the flag's owner is about to be freed */
+    if (atomic_load_explicit(&t->phase, memory_order_relaxed) == PH_SENDING) {
+        /* the reply's tail may still sit in the socket: the rate rule goes on
+         * until the peer has taken it (drained()), then the connection idles */
+        atomic_store_explicit(&t->draining, 1, memory_order_release);
+        return;
+    }
     set_phase(t, PH_IDLE);
 }

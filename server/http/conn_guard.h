@@ -26,7 +26,11 @@
  *     window of falling below the rate.  A response's progress is what
  *     left the socket (bytes handed to MHD minus the send queue, SIOCOUTQ),
  *     so a reader that stops with only the tail left, all of it already
- *     handed to MHD, is dropped too.  Waiting for a simulation is no
+ *     handed to MHD, is dropped too; and the rule goes on after the
+ *     request completes until the send queue is empty (a reply small
+ *     enough for the socket buffers, e.g. a gzip'd plotly, would else
+ *     leave its slow reader holding the connection until the idle
+ *     timeout).  Waiting for a simulation is no
  *     phase of the client's: no rule then.
  *   - per_address connections per peer address (peers inside
  *     --trusted-proxy exempt: their clients are told apart by the
