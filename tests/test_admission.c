@@ -8,8 +8,10 @@
  *  1. Static files: a file sent from its descriptor and a gzip'd one sent
  *     from the shared cache hold budget while a slow reader holds them; the
  *     reader is dropped within one window and the budget comes back.
- *  2. An API reply (a synchronous sweep's grid): its body is counted (the
- *     peak reaches its length); a slow reader of it is dropped.
+ *  2. API replies: a synchronous sweep's grid is counted (the peak reaches
+ *     its length), and a slow reader of it is dropped although the sockets
+ *     hold all of it; a compare reply larger than the sockets is held in
+ *     the budget until its slow reader is dropped.
  *  3. A job's result (in memory): counted when sent, refused 503 busy when
  *     the budget cannot hold it, a slow reader dropped.
  *  4. Sweep points: a point of a 50000-sample base holds at least its two
@@ -96,18 +98,23 @@ static int slow_request(int port, const char *method, const char *path, const ch
 }
 
 /*
- * A reader of `path` that reads nothing: while the reply is held the
- * budget holds at least `held_at_least` bytes (0: not checked, for a reply
- * the sockets may take whole); it is dropped within DROP_WITHIN_S, before
- * `length` bytes reached it, and the budget falls back to 0.
+ * A reader of `path` that reads nothing after the reply's first bytes: it
+ * is dropped within DROP_WITHIN_S of them and the budget falls back to 0.
+ * held_at_least > 0: a reply larger than the sockets hold, for which the
+ * budget holds at least that many bytes meanwhile and the reader gets less
+ * than `length` bytes; 0: one the sockets take whole (the rule goes on
+ * until the peer has it, conn_guard.h).
  */
 static void slow_reader_dropped(int port, const char *what, const char *method, const char *path,
                                 const char *headers, const char *body, long held_at_least, long length)
 {
     const long before = http_metric(port, CLOSED("slow_download"));
-    const double t0 = http_mono_s();
     const int fd = slow_request(port, method, path, headers, body);
     CHECK(fd >= 0);
+    /* the window starts with the reply: its first bytes reach the socket */
+    struct pollfd first = {.fd = fd, .events = POLLIN};
+    CHECK(poll(&first, 1, 60000) == 1);
+    const double t0 = http_mono_s();
     long held = -1;
     if (held_at_least > 0)
         held = http_metric_await_at_least(port, USED, held_at_least, 10);
@@ -115,31 +122,15 @@ static void slow_reader_dropped(int port, const char *what, const char *method, 
     const double took = http_mono_s() - t0;
     const long got = drain_until_closed(fd, 10);
     const long used = http_metric_await_at_most(port, USED, 0, 10);
-    printf("# %s: budget %ld bytes while held (at least %ld expected), dropped after %.2f s (within %.1f s), "
-           "%ld of %ld bytes read, budget %ld after\n", what, held, held_at_least, took, DROP_WITHIN_S, got, length,
-           used);
-    if (held_at_least > 0)
-        CHECK(held >= held_at_least);
+    printf("# %s: budget %ld bytes while held (at least %ld expected), dropped %.2f s after its first byte "
+           "(within %.1f s), %ld of %ld bytes read, budget %ld after\n", what, held, held_at_least, took,
+           DROP_WITHIN_S, got, length, used);
+    if (held_at_least > 0) /* larger than the sockets: cut before its end */
+        CHECK(held >= held_at_least && got >= 0 && got < length);
+    else /* all of it in the sockets already: the drop frees the connection */
+        CHECK(got >= 0);
     CHECK(dropped == before + 1);
     CHECK(took <= DROP_WITHIN_S);
-    CHECK(got >= 0 && got < length);
-    CHECK(used == 0);
-    close(fd);
-}
-
-/*
- * A reader of a reply smaller than the sockets hold (the server's send
- * queue grows to megabytes on loopback) that reads nothing: MHD hands the
- * whole reply to the kernel and frees it, so the budget falls back to 0
- * while the reader still has read nothing; there is nothing to drop.
- */
-static void small_reader_holds_nothing(int port, const char *what, const char *method, const char *path,
-                                       const char *body)
-{
-    const int fd = slow_request(port, method, path, NULL, body);
-    CHECK(fd >= 0);
-    const long used = http_metric_await_at_most(port, USED, 0, 30);
-    printf("# %s, read by nobody: budget %ld bytes once the sockets took it\n", what, used);
     CHECK(used == 0);
     close(fd);
 }
@@ -226,7 +217,9 @@ static void test_api_reply(void)
     CHECK(len > BLOCK);
     CHECK(peak >= len); /* the reply was counted while it was held */
     CHECK(http_metric_await_at_most(s.port, USED, 0, 10) == 0);
-    small_reader_holds_nothing(s.port, "synchronous sweep's grid", "POST", "/api/v1/sweep", grid_body);
+    /* smaller than the sockets hold: MHD is done with it at once, but the rule
+     * holds until the reader has taken it (conn_guard.h) */
+    slow_reader_dropped(s.port, "synchronous sweep's grid", "POST", "/api/v1/sweep", NULL, grid_body, 0, len);
     /* a reply larger than the sockets: held (and counted) until its reader is dropped */
     slow_reader_dropped(s.port, "compare reply", "POST", "/api/v1/compare", NULL, big_compare, 4 * BLOCK, 10L << 20);
     CHECK(server_terminate(&s) == 0);
@@ -266,7 +259,7 @@ static void test_job_result(void)
     printf("# job result: %ld bytes; budget peak %ld before it, %ld after\n", len, peak_before, peak);
     CHECK(len > BLOCK);
     CHECK(peak >= len && peak > peak_before);
-    small_reader_holds_nothing(s.port, "job result", "GET", path, NULL);
+    slow_reader_dropped(s.port, "job result", "GET", path, NULL, NULL, 0, len);
     CHECK(server_terminate(&s) == 0);
 
     /* a budget that cannot hold the result: 503 busy, not an unseen copy.
