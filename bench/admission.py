@@ -1,0 +1,217 @@
+#!/usr/bin/env python3
+"""One admission path (issue 23, item 1): two targets, two builds side by side.
+
+Usage: bench/admission.py BEFORE_BINARY AFTER_BINARY [STATIC_DIR]
+
+  static  1000 slow readers of the page's largest static file
+          (node_modules/plotly.js-dist-min/plotly.min.js, 4.8 MB; 1.5 MB
+          gzip'd) from 127.0.0.1-4, 250 each (under the per-address cap),
+          with Accept-Encoding: gzip as browsers send it, each reading
+          READ_RATE bytes/s (far below the default --min-rate of 50 KiB/s),
+          under --memory-budget 256 MiB --rate-window 2.  Prints the
+          server's peak RSS (VmHWM) against the budget, the largest
+          mecanum_budget_used_bytes seen, and how long after its reply's
+          first byte the readers were dropped: the drop counter on /metrics
+          reaching half of them after the median reader's first byte, and
+          all of them after the last one's (the rule: within one window,
+          plus the watchdog's tick and this sampling's 0.2 s).
+  sweep   a sweep job of 16 points over a 100000-sample compare base
+          (exact vs approximate, t_end 2) with --workers 16 under
+          --memory-budget 512 MiB: peak RSS and the largest budget used
+          seen, against the budget, and the job's wall time.
+
+Samples RSS (/proc/PID/status) and /metrics every 0.2 s.  Bounded: every
+wait has a deadline; each server is killed at the end.  Prints; asserts
+nothing.
+"""
+import json
+import os
+import re
+import select
+import socket
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+import urllib.request
+
+READ_RATE = 64           # bytes/s per static reader
+READERS_PER_ADDR, ADDRS = 250, 4
+STATIC_FLAGS = ["--memory-budget", str(256 << 20), "--rate-window", "2", "--max-connections", "1100"]
+SWEEP_FLAGS = ["--memory-budget", str(512 << 20), "--workers", "16"]
+SWEEP = {"base": {"t_end": 2, "samples": 100000,
+                  "torques": {"type": "constant", "values": [0.05, 0.25, -0.05, 0.2]}},
+         "parameters": [{"path": "/robot/m0", "from": 2, "to": 5, "steps": 16}],
+         "metric": "final_position"}
+
+
+def status_kb(pid, key):
+    with open(f"/proc/{pid}/status") as f:
+        for line in f:
+            if line.startswith(key + ":"):
+                return int(line.split()[1])
+    return -1
+
+
+def metric(port, name):
+    try:
+        with urllib.request.urlopen(f"http://127.0.0.1:{port}/metrics", timeout=10) as r:
+            text = r.read().decode()
+    except OSError:
+        return -1
+    m = re.search(r"^" + re.escape(name) + r" (\d+)", text, re.M)
+    return int(m.group(1)) if m else -1
+
+
+def start_server(binary, flags, static_dir=None):
+    port_file = tempfile.mktemp(prefix="mecanum-port-")
+    extra = ["--static", static_dir] if static_dir else []
+    proc = subprocess.Popen([binary, "--port", "0", "--port-file", port_file, "--quiet"] + extra + flags,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    for _ in range(200):
+        if os.path.exists(port_file) and open(port_file).read().strip():
+            port = int(open(port_file).read())
+            os.unlink(port_file)
+            return proc, port
+        time.sleep(0.05)
+    proc.kill()
+    raise SystemExit("server did not start")
+
+
+class Sampler(threading.Thread):
+    """RSS, the budget gauge and the slow-download drops every 0.2 s until stopped."""
+
+    def __init__(self, proc, port):
+        super().__init__(daemon=True)
+        self.proc, self.port = proc, port
+        self.max_rss_kb = self.max_budget = self.dropped = 0
+        self.drops = []  # (time, drops so far)
+        self.halt = threading.Event()
+
+    def run(self):
+        while not self.halt.is_set():
+            self.max_rss_kb = max(self.max_rss_kb, status_kb(self.proc.pid, "VmRSS"))
+            self.max_budget = max(self.max_budget, metric(self.port, "mecanum_budget_used_bytes"))
+            self.dropped = metric(self.port, 'mecanum_connections_closed_total{reason="slow_download"}')
+            self.drops.append((time.monotonic(), self.dropped))
+            self.halt.wait(0.2)
+
+
+class Reader:
+    """GET plotly gzip'd, then READ_RATE bytes/s of it."""
+
+    def __init__(self, port, source, path):
+        self.sock = socket.socket()
+        self.sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 4096)
+        self.sock.bind((source, 0))
+        self.sock.connect(("127.0.0.1", port))
+        self.sock.sendall(b"GET %s HTTP/1.1\r\nHost: x\r\nAccept-Encoding: gzip\r\n\r\n" % path.encode())
+        self.sock.setblocking(False)
+        self.first = None
+        self.got = 0
+
+    def tick(self, now):
+        if self.first is None:
+            if select.select([self.sock], [], [], 0)[0]:
+                self.first = now
+            return
+        due = int(READ_RATE * (now - self.first)) - self.got
+        if due <= 0:
+            return
+        try:
+            self.got += len(self.sock.recv(due))
+        except OSError:  # nothing yet, or reset
+            pass
+
+
+def run_static(binary, static_dir):
+    proc, port = start_server(binary, STATIC_FLAGS, static_dir)
+    base_kb = status_kb(proc.pid, "VmRSS")
+    sampler = Sampler(proc, port)
+    sampler.start()
+    path = "/node_modules/plotly.js-dist-min/plotly.min.js?v=4.1.2"
+    readers = []
+    for i in range(READERS_PER_ADDR):
+        for a in range(ADDRS):
+            try:
+                readers.append(Reader(port, f"127.0.0.{a + 1}", path))
+            except OSError:
+                pass
+    until = time.monotonic() + 40
+    while time.monotonic() < until:
+        now = time.monotonic()
+        for r in readers:
+            r.tick(now)
+        served = sum(r.first is not None for r in readers)
+        if served == len(readers) and sampler.dropped >= served:
+            break
+        time.sleep(0.05)
+    sampler.halt.set()
+    sampler.join()
+    peak_kb = status_kb(proc.pid, "VmHWM")
+    proc.kill()
+    proc.wait()
+    for r in readers:
+        r.sock.close()
+    firsts = sorted(r.first for r in readers if r.first is not None)
+    served = len(firsts)
+    # when the drops counted reached half and all of the served readers, after
+    # the first bytes of the median and the last reader
+    half = next((t for t, n in sampler.drops if n >= served // 2), None)
+    done = next((t for t, n in sampler.drops if n >= served), None)
+    return {"readers": len(readers), "served": served, "dropped": sampler.dropped,
+            "base_mb": base_kb / 1024, "peak_mb": peak_kb / 1024, "budget_mb": sampler.max_budget / 2 ** 20,
+            "half_dropped_s": half - firsts[served // 2] if half and firsts else float("nan"),
+            "all_dropped_s": done - firsts[-1] if done and firsts else float("nan")}
+
+
+def run_sweep(binary):
+    proc, port = start_server(binary, SWEEP_FLAGS)
+    sampler = Sampler(proc, port)
+    sampler.start()
+    t0 = time.monotonic()
+    req = urllib.request.Request(f"http://127.0.0.1:{port}/api/v1/sweep", data=json.dumps(SWEEP).encode(),
+                                 headers={"Content-Type": "application/json", "Prefer": "respond-async"})
+    with urllib.request.urlopen(req, timeout=30) as r:
+        loc = r.headers["Location"]
+    status = "?"
+    while time.monotonic() < t0 + 600:
+        with urllib.request.urlopen(f"http://127.0.0.1:{port}{loc}", timeout=30) as r:
+            status = json.loads(r.read())["status"]
+        if status not in ("queued", "running"):
+            break
+        time.sleep(0.2)
+    took = time.monotonic() - t0
+    sampler.halt.set()
+    sampler.join()
+    peak_kb = status_kb(proc.pid, "VmHWM")
+    proc.kill()
+    proc.wait()
+    return {"status": status, "seconds": took, "peak_mb": peak_kb / 1024, "budget_mb": sampler.max_budget / 2 ** 20}
+
+
+def main():
+    if len(sys.argv) < 3:
+        raise SystemExit(__doc__)
+    before, after = sys.argv[1], sys.argv[2]
+    static_dir = sys.argv[3] if len(sys.argv) > 3 else os.path.join(os.path.dirname(__file__), "..", "static")
+    print(f"# {os.cpu_count()} cores; load: {open('/proc/loadavg').read().strip()}")
+    rows = {}
+    for name, binary in (("before", before), ("after", after)):
+        rows[name] = (run_static(binary, static_dir), run_sweep(binary))
+    print("\n## 1000 slow readers (64 B/s) of plotly.min.js, gzip, 4 addresses; --memory-budget 256 MiB --rate-window 2")
+    keys = [("readers", "%d"), ("served", "%d"), ("dropped", "%d"), ("base_mb", "%.0f"), ("peak_mb", "%.0f"),
+            ("budget_mb", "%.1f"), ("half_dropped_s", "%.2f"), ("all_dropped_s", "%.2f")]
+    print("%-16s %12s %12s" % ("", "before", "after"))
+    for k, f in keys:
+        print("%-16s %12s %12s" % (k, f % rows["before"][0][k], f % rows["after"][0][k]))
+    print("\n## sweep job: 16 points of a 100000-sample compare, --workers 16 --memory-budget 512 MiB")
+    print("%-16s %12s %12s" % ("", "before", "after"))
+    for k, f in (("status", "%s"), ("seconds", "%.1f"), ("peak_mb", "%.0f"), ("budget_mb", "%.1f")):
+        print("%-16s %12s %12s" % (k, f % rows["before"][1][k], f % rows["after"][1][k]))
+    print(f"# load after: {open('/proc/loadavg').read().strip()}")
+
+
+if __name__ == "__main__":
+    main()
