@@ -11,10 +11,10 @@ Usage: bench/admission.py BEFORE_BINARY AFTER_BINARY [STATIC_DIR]
           under --memory-budget 256 MiB --rate-window 2.  Prints the
           server's peak RSS (VmHWM) against the budget, the largest
           mecanum_budget_used_bytes seen, and how long after its reply's
-          first byte the readers were dropped: the drop counter on /metrics
-          reaching half of them after the median reader's first byte, and
-          all of them after the last one's (the rule: within one window,
-          plus the watchdog's tick and this sampling's 0.2 s).
+          first byte the readers were dropped: the n-th drop counted on
+          /metrics against the n-th first byte, median, 90th percentile and
+          max (the rule: within one window, plus the watchdog's tick and
+          this sampling's 0.2 s).
   sweep   a sweep job of 16 points over a 100000-sample compare base
           (exact vs approximate, t_end 2) with --workers 16 under
           --memory-budget 512 MiB: peak RSS and the largest budget used
@@ -113,8 +113,6 @@ class Reader:
 
     def tick(self, now):
         if self.first is None:
-            if select.select([self.sock], [], [], 0)[0]:
-                self.first = now
             return
         due = int(READ_RATE * (now - self.first)) - self.got
         if due <= 0:
@@ -131,6 +129,10 @@ def run_static(binary, static_dir):
     sampler = Sampler(proc, port)
     sampler.start()
     path = "/node_modules/plotly.js-dist-min/plotly.min.js?v=4.1.2"
+    req = urllib.request.Request(f"http://127.0.0.1:{port}{path}", headers={"Accept-Encoding": "gzip"})
+    with urllib.request.urlopen(req, timeout=30) as r:  # raises unless 200 (a node_modules symlink out of the root: 404)
+        gz_bytes = len(r.read())
+        encoding = r.headers.get("Content-Encoding", "identity")
     readers = []
     for i in range(READERS_PER_ADDR):
         for a in range(ADDRS):
@@ -138,9 +140,16 @@ def run_static(binary, static_dir):
                 readers.append(Reader(port, f"127.0.0.{a + 1}", path))
             except OSError:
                 pass
+    waiting = select.poll()  # one call for every reader still without its first byte
+    by_fd = {r.sock.fileno(): r for r in readers}
+    for fd in by_fd:
+        waiting.register(fd, select.POLLIN)
     until = time.monotonic() + 40
     while time.monotonic() < until:
         now = time.monotonic()
+        for fd, _ in waiting.poll(0):
+            by_fd[fd].first = now
+            waiting.unregister(fd)
         for r in readers:
             r.tick(now)
         served = sum(r.first is not None for r in readers)
@@ -156,14 +165,21 @@ def run_static(binary, static_dir):
         r.sock.close()
     firsts = sorted(r.first for r in readers if r.first is not None)
     served = len(firsts)
-    # when the drops counted reached half and all of the served readers, after
-    # the first bytes of the median and the last reader
-    half = next((t for t, n in sampler.drops if n >= served // 2), None)
-    done = next((t for t, n in sampler.drops if n >= served), None)
-    return {"readers": len(readers), "served": served, "dropped": sampler.dropped,
-            "base_mb": base_kb / 1024, "peak_mb": peak_kb / 1024, "budget_mb": sampler.max_budget / 2 ** 20,
-            "half_dropped_s": half - firsts[served // 2] if half and firsts else float("nan"),
-            "all_dropped_s": done - firsts[-1] if done and firsts else float("nan")}
+    # the n-th drop counted against the n-th first byte (the rule treats them
+    # alike, so they go in the same order): how long after its reply began
+    # each reader was dropped, at the 0.2 s resolution of the sampling
+    lags, i = [], 0
+    for t, n in sampler.drops:
+        while i < min(n, served):
+            lags.append(t - firsts[i])
+            i += 1
+    lags.sort()
+    nan = float("nan")
+    return {"reply": f"{gz_bytes} {encoding}", "readers": len(readers), "served": served,
+            "dropped": sampler.dropped, "base_mb": base_kb / 1024, "peak_mb": peak_kb / 1024,
+            "budget_mb": sampler.max_budget / 2 ** 20,
+            "drop_median_s": lags[len(lags) // 2] if lags else nan,
+            "drop_p90_s": lags[len(lags) * 9 // 10] if lags else nan, "drop_max_s": lags[-1] if lags else nan}
 
 
 def run_sweep(binary):
@@ -201,8 +217,8 @@ def main():
     for name, binary in (("before", before), ("after", after)):
         rows[name] = (run_static(binary, static_dir), run_sweep(binary))
     print("\n## 1000 slow readers (64 B/s) of plotly.min.js, gzip, 4 addresses; --memory-budget 256 MiB --rate-window 2")
-    keys = [("readers", "%d"), ("served", "%d"), ("dropped", "%d"), ("base_mb", "%.0f"), ("peak_mb", "%.0f"),
-            ("budget_mb", "%.1f"), ("half_dropped_s", "%.2f"), ("all_dropped_s", "%.2f")]
+    keys = [("reply", "%s"), ("readers", "%d"), ("served", "%d"), ("dropped", "%d"), ("base_mb", "%.0f"), ("peak_mb", "%.0f"),
+            ("budget_mb", "%.1f"), ("drop_median_s", "%.2f"), ("drop_p90_s", "%.2f"), ("drop_max_s", "%.2f")]
     print("%-16s %12s %12s" % ("", "before", "after"))
     for k, f in keys:
         print("%-16s %12s %12s" % (k, f % rows["before"][0][k], f % rows["after"][0][k]))
