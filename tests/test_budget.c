@@ -97,5 +97,21 @@ int main(void)
     CHECK(budget_default_from(100 * MiB, 0) == 64 * MiB);  /* floor */
     CHECK(budget_default_from(0, 0) == 64 * MiB);          /* nothing known */
     CHECK(budget_default_bytes() >= 64 * MiB && budget_default_bytes() <= 4 * GiB);
+    /* budget_charge counts memory held already, past the limit: every
+     * reservation is refused until enough comes back (no wrap-around of
+     * limit - used), and the peak tells the truth */
+    budget *over = budget_create(1000);
+    CHECK(over != NULL);
+    CHECK(budget_try_reserve(over, 900) == 0);
+    budget_charge(over, 300);
+    CHECK(budget_used(over) == 1200);
+    CHECK(budget_try_reserve(over, 1) == -EAGAIN);
+    CHECK(budget_reserve(over, 1, 20) == -ETIMEDOUT);
+    budget_release(over, 300);
+    CHECK(budget_try_reserve(over, 101) == -EAGAIN && budget_try_reserve(over, 100) == 0);
+    budget_get_stats(over, &st);
+    CHECK(st.used == 1000 && st.peak == 1200);
+    budget_release(over, 1000);
+    CHECK(budget_destroy(over) == 0);
     return check_summary("test_budget");
 }
