@@ -7,7 +7,8 @@
  *
  *  1. Static files: a file sent from its descriptor and a gzip'd one sent
  *     from the shared cache hold budget while a slow reader holds them; the
- *     reader is dropped within one window and the budget comes back.
+ *     reader is dropped within one window and the budget comes back; a
+ *     budget smaller than the block still serves the page.
  *  2. API replies: a synchronous sweep's grid is counted (the peak reaches
  *     its length), and a slow reader of it is dropped although the sockets
  *     hold all of it; a compare reply larger than the sockets is held in
@@ -177,6 +178,16 @@ static void test_static(void)
     CHECK(a.len == b.len && a.len > 0 && a.len < (size_t)size && memcmp(a.body, b.body, a.len) == 0);
     http_reply_free(&a);
     http_reply_free(&b);
+    CHECK(http_metric_await_at_most(s.port, USED, 0, 10) == 0);
+    CHECK(server_terminate(&s) == 0);
+    /* a budget smaller than one block: the page still loads (the block is
+     * counted past the limit, replies.h), and the count comes back */
+    const char *tiny[] = {"--static", dir, "--memory-budget", "32768", "--quiet", NULL};
+    CHECK(server_spawn(&s, binary, tiny) == 0);
+    CHECK(http_request(s.port, "GET", "/big.png", NULL, NULL, &a) == 0);
+    printf("# static file under a 32768-byte budget: %ld, %zu bytes\n", a.status, a.len);
+    CHECK(a.status == 200 && a.len == (size_t)size);
+    http_reply_free(&a);
     CHECK(http_metric_await_at_most(s.port, USED, 0, 10) == 0);
     CHECK(server_terminate(&s) == 0);
     unlink(js);

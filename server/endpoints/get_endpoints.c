@@ -2,7 +2,6 @@
 #include "queue_status.h"
 #include "get_endpoints.h"
 
-#include <errno.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <time.h>
@@ -44,9 +43,7 @@ enum MHD_Result serve_static(request_state *rs, const char *url)
             len_of_200 = gz_len;
         r = reply_not_modified(len_of_200);
     } else {
-        int rc = reply_file_response(rs, f.fd, (size_t)f.size, gz, &r);
-        if (rc == -EAGAIN)
-            return reply_busy(rs);
+        (void)reply_file_response(rs, f.fd, (size_t)f.size, gz, &r); /* r stays NULL on failure */
     }
     if (!r)
         return MHD_NO;

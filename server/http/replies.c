@@ -140,10 +140,12 @@ static void drop_body(const tracked_body *src)
 /*
  * The budget bytes a tracked reply holds until MHD frees it: MHD's copy
  * block and the body, unless it is shared or the request's own reservation
- * (rs->reserved, taken over here) counts it already.  A reply made on MHD's
- * thread (a file, a GET, a kept job result) is admitted here: -EAGAIN when
- * it does not fit now.  A reply of work the pool admitted is counted even
- * past the limit (its memory is held already).
+ * (rs->reserved, taken over here) counts it already.  A body of its own
+ * made on MHD's thread (a GET, a kept job result) is admitted here: -EAGAIN
+ * when it does not fit now.  The rest is counted even past the limit: a
+ * reply of work the pool admitted (its memory is held already), and a
+ * static file's block (at most one per connection, so the page loads while
+ * the workers fill the budget).
  */
 static int reserve_reply(request_state *rs, const tracked_body *t, size_t *held)
 {
@@ -151,7 +153,7 @@ static int reserve_reply(request_state *rs, const tracked_body *t, size_t *held)
     const size_t block = t->len < TRACKED_MIN ? t->len : TRACKED_MIN;
     const size_t own = t->owned ? t->len : 0;
     const size_t want = block + (own > rs->reserved ? own - rs->reserved : 0);
-    if (rs->kind != REQ_PLAIN)
+    if (rs->kind != REQ_PLAIN || own == 0)
         budget_charge(b, want);
     else if (budget_try_reserve(b, want) != 0)
         return -EAGAIN;

@@ -23,12 +23,14 @@
  * (conn_guard.h) sees every kind of reply, and it holds a budget
  * reservation (budget.h) of what it keeps in memory (its own buffer, unless
  * shared, and MHD's copy block) until MHD frees it: sent, or the
- * connection dropped.  A reply made on MHD's thread (a static file, a GET,
- * a kept job result) is admitted against the budget there and answered
- * 503 busy when it does not fit; a reply of work the pool admitted takes
- * over the request's reservation (rs->reserved) and is counted even past
- * the limit, since its memory is held already.  Smaller bodies are sent
- * as MHD takes them, outside both rules.
+ * connection dropped.  A body of its own made on MHD's thread (a GET, a
+ * kept job result) is admitted against the budget there and answered 503
+ * busy when it does not fit; a reply of work the pool admitted takes over
+ * the request's reservation (rs->reserved) and is counted even past the
+ * limit, since its memory is held already; so is a static file's copy
+ * block (its bytes are shared or on disk; one block per connection at
+ * most), so the page loads while the workers fill the budget.  Smaller
+ * bodies are sent as MHD takes them, outside both rules.
  */
 #ifndef MECANUM_REPLIES_H
 #define MECANUM_REPLIES_H
@@ -50,6 +52,8 @@ void reply_drop_deferred(request_state *rs);
  * failure), through the one sender above.  Returns 0 with *out, -EAGAIN
  * (the budget cannot hold it now: reply_busy) or -ENOMEM. */
 int reply_create(request_state *rs, char *body, size_t len, struct MHD_Response **out);
+/* 503 busy: the budget cannot hold the reply now. */
+enum MHD_Result reply_busy(request_state *rs);
 
 /*
  * The response for a 304.  libmicrohttpd 0.9.75 puts a Content-Length on
@@ -74,11 +78,9 @@ enum MHD_Result send_owned(request_state *rs, int status, const char *type, char
 /* A static file's body for MHD: the file fd of len bytes, or, when gz is
  * not NULL, the cached gzip stream gz (a reference, sent without a copy;
  * fd is closed).  Both pass to the response, also on failure.  Returns 0
- * with *out, -EAGAIN (the budget cannot hold it now: reply_busy) or
- * -ENOMEM. */
+ * with *out or -ENOMEM (a static reply is never refused by the budget:
+ * see above). */
 int reply_file_response(request_state *rs, int fd, size_t len, const static_gz *gz, struct MHD_Response **out);
-/* 503 busy: the budget cannot hold the reply now. */
-enum MHD_Result reply_busy(request_state *rs);
 
 /* Queues the contents of b (emptied). */
 enum MHD_Result send_buf(request_state *rs, int status, const char *type, outbuf *b,
