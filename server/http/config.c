@@ -55,6 +55,7 @@ static const opt opts[] = {
     {"--memory-budget", "MECANUM_MEMORY_BUDGET", "bytes all requests may hold at once (0: half of the cgroup or physical memory, 64 MiB..4 GiB)", T_SIZE, OFF(memory_budget), 0, 0, 1099511627776.0},
     {"--port-file", "MECANUM_PORT_FILE", "write the bound port to this file", T_STRING, OFF(port_file), sizeof(((server_config *)0)->port_file), 0, 0},
     {"--redis", "MECANUM_REDIS", "redis://[user:password@]host[:port][/db]: sweep jobs in Redis, shared by replicas (empty: in memory)", T_STRING, OFF(redis), sizeof(((server_config *)0)->redis), 0, 0},
+    {"--redis-password-file", "MECANUM_REDIS_PASSWORD_FILE", "file holding Redis's password (one line; replaces the URL's; the URL may name the ACL user)", T_STRING, OFF(redis_password_file), sizeof(((server_config *)0)->redis_password_file), 0, 0},
     {"--redis-claim-after", "MECANUM_REDIS_CLAIM_AFTER", "seconds after which a silent replica's job points are taken over", T_DOUBLE, OFF(redis_claim_after_s), 0, 0.1, 3600},
     {"--api-gzip", "MECANUM_API_GZIP", "1: gzip JSON/CSV API replies for clients that accept it; 0: never (saves the workers' CPU where the network is fast)", T_UINT, OFF(api_gzip), 0, 0, 1},
     {"--preempt", "MECANUM_PREEMPT", "1: a client running on two or more busy workers (or the only one) lets another client's waiting work run in place of its paused model, at the next step chunk; 0: work runs to its end", T_UINT, OFF(preempt), 0, 0, 1},
@@ -211,6 +212,16 @@ int config_load(server_config *c, int argc, char **argv, FILE *out, FILE *err)
         /* the URL itself is not echoed: it may hold a password */
         fprintf(err, "mecanum-server: --redis / MECANUM_REDIS is not a Redis URL: %s "
                      "(expected redis://[user:password@]host[:port][/db])\n", why);
+        return -EINVAL;
+    }
+    if (c->redis[0] && c->redis_password_file[0] &&
+        redis_url_password_file(c->redis_password_file, &c->redis_url, why, sizeof why) != 0) {
+        fprintf(err, "mecanum-server: --redis-password-file %s: %s\n", c->redis_password_file, why);
+        return -EINVAL;
+    }
+    if (c->redis[0] && c->redis_url.user[0] && !c->redis_url.password[0]) {
+        fprintf(err, "mecanum-server: --redis names the user '%s' but no password: write it after ':' "
+                     "or give --redis-password-file\n", c->redis_url.user);
         return -EINVAL;
     }
     if (c->queue == 0) /* admission is by cost (the budget): the count only bounds bookkeeping */

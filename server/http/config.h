@@ -49,6 +49,7 @@ typedef struct server_config {
     size_t warm_cache;      /* bytes each worker keeps warm (sched/warm_cache.h) */
     char redis[1024];       /* --redis URL as given; empty: jobs in memory */
     redis_url redis_url;    /* parsed from redis by config_load */
+    char redis_password_file[1024]; /* --redis-password-file: its content is the AUTH password */
     double redis_claim_after_s; /* a replica's pending point idle this long is taken over */
     int quiet;
     unsigned api_gzip; /* 1: gzip API replies for clients that accept it */
