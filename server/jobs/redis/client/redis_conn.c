@@ -7,6 +7,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/socket.h>
 #include <sys/time.h>
 
 #include "base/clock.h"
@@ -56,6 +57,7 @@ void redis_conn_drop(redis_conn *c, const char *why)
         redisFree(c->ctx);
         c->ctx = NULL;
     }
+    c->unread = 0;
     atomic_store(&c->up, 0);
     redis_resolver_refresh(c->res, RETRY_S);
     c->retry_at = clock_mono_s() + RETRY_S;
@@ -98,8 +100,24 @@ static void not_reached(redis_conn *c, const char *addr, const char *why)
     redis_resolver_refresh(c->res, RETRY_S);
 }
 
+/* 1 when the idle connection has something to say: Redis closed it (a
+ * restart, its timeout) or sent bytes nobody asked for.  Either way the
+ * next command on it would fail or read the wrong reply. */
+static int gone_stale(const redis_conn *c)
+{
+    char b;
+    const ssize_t n = recv(c->ctx->fd, &b, 1, MSG_PEEK | MSG_DONTWAIT);
+    return n >= 0 || (errno != EAGAIN && errno != EWOULDBLOCK && errno != EINTR);
+}
+
 int redis_conn_ensure(redis_conn *c)
 {
+    if (c->ctx && c->unread == 0 && gone_stale(c)) {
+        /* not a failure of Redis: reconnect now, not after RETRY_S, so the
+         * first request after a Redis restart does not get a 503 */
+        redis_conn_drop(c, "closed by Redis while idle");
+        c->retry_at = 0;
+    }
     if (c->ctx)
         return 1;
     if (clock_mono_s() < c->retry_at)
@@ -164,7 +182,13 @@ int redis_conn_append_argv(redis_conn *c, int argc, const char **argv, const siz
 {
     if (!redis_conn_ensure(c))
         return -ENOTCONN;
-    return redisAppendCommandArgv(c->ctx, argc, argv, lens) == REDIS_OK ? 0 : -ENOMEM;
+    if (redisAppendCommandArgv(c->ctx, argc, argv, lens) != REDIS_OK) {
+        /* the commands appended before it would answer later callers */
+        redis_conn_drop(c, "a pipelined command could not be appended");
+        return -ENOMEM;
+    }
+    c->unread++;
+    return 0;
 }
 
 redisReply *redis_conn_get_reply(redis_conn *c)
@@ -174,7 +198,15 @@ redisReply *redis_conn_get_reply(redis_conn *c)
     void *reply = NULL;
     if (redisGetReply(c->ctx, &reply) != REDIS_OK)
         reply = NULL;
+    if (c->unread > 0)
+        c->unread--;
     return checked(c, reply);
+}
+
+void redis_conn_discard(redis_conn *c, const char *why)
+{
+    if (c->unread > 0)
+        redis_conn_drop(c, why);
 }
 
 void redis_conn_close(redis_conn *c)

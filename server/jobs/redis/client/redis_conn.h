@@ -36,6 +36,7 @@ typedef struct redis_conn {
     redisContext *ctx;    /* NULL: not connected */
     double retry_at;      /* clock_mono_s() before which no reconnect is tried */
     int ever_up, logged_down;
+    unsigned unread;      /* pipelined commands whose replies are not read yet */
     atomic_int up;        /* read by /metrics from other threads */
     atomic_ulong reconnects;
 } redis_conn;
@@ -51,9 +52,17 @@ redisReply *redis_conn_cmd(redis_conn *c, const char *fmt, ...);
 redisReply *redis_conn_argv(redis_conn *c, int argc, const char **argv, const size_t *lens);
 
 /* Pipelining: append n commands, then read each answer with
- * redis_conn_get_reply (NULL: the connection broke; stop reading). */
+ * redis_conn_get_reply (NULL: the connection broke; stop reading).  An
+ * append that fails drops the connection, so no reply of the commands
+ * before it is left for a later caller to read as its own; a caller that
+ * stops reading early calls redis_conn_discard for the same reason.
+ * Before a command on an idle connection, one that Redis closed (or that
+ * holds bytes nobody asked for) is replaced at once, without the RETRY_S
+ * wait. */
 int redis_conn_append_argv(redis_conn *c, int argc, const char **argv, const size_t *lens);
 redisReply *redis_conn_get_reply(redis_conn *c);
+/* Drops the connection if replies are left unread (why: for the log). */
+void redis_conn_discard(redis_conn *c, const char *why);
 
 /* Drops the context (used when a reply made no sense: start clean). */
 void redis_conn_drop(redis_conn *c, const char *why);
