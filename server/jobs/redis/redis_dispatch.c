@@ -35,16 +35,13 @@ static int wait_done(redis_jobs *r, long ms)
     return kicked;
 }
 
-/* On stop: points still running are stopped, and left pending in Redis. */
+/* On stop: points still running are stopped; those the pool refused are
+ * kept (in `taken`) to be handed back. */
 static void stop_points(redis_jobs *r)
 {
     for (rjob *j = r->cache; j; j = j->next)
         atomic_store(&j->cancel, 1);
-    while (r->waiting) {
-        rpoint *p = r->waiting;
-        r->waiting = p->next;
-        redis_point_release(r, p);
-    }
+    r->waiting = NULL;
 }
 
 static int pool_has_points(redis_jobs *r)
@@ -56,15 +53,16 @@ static int pool_has_points(redis_jobs *r)
 }
 
 /* After the loop: the points still running are stopped and waited for,
- * what finished is written if Redis takes it, and the rest is let go,
- * pending in Redis for another replica. */
+ * what finished is written if Redis takes it, and the rest is handed back
+ * to the other replicas at once (if Redis is gone, it stays pending and is
+ * claimed after claim_after_s). */
 static void finish(redis_jobs *r)
 {
     stop_points(r);
     while (pool_has_points(r))
         wait_done(r, 50);
-    if (redis_conn_ensure(&r->disp))
-        redis_write_back(r);
+    if (redis_conn_ensure(&r->disp) && redis_write_back(r) == 0)
+        redis_hand_back(r);
     redis_release_unwritten(r);
     redis_cache_clear(r);
 }

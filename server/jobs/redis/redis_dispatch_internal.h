@@ -49,7 +49,10 @@ int redis_write_back(redis_jobs *r);
 int redis_entry_ack(redis_jobs *r, const rjob *j, const char *entry);
 /* Lets a point go (its entry stays as Redis has it) and frees it. */
 void redis_point_release(redis_jobs *r, rpoint *p);
-/* On stop: every point back from the pool and not written, let go. */
+/* On stop: the points held here and not written handed back to the other
+ * replicas at once (a new entry each, no delivery counted). */
+void redis_hand_back(redis_jobs *r);
+/* On stop: every point held here let go (after redis_hand_back). */
 void redis_release_unwritten(redis_jobs *r);
 
 /* ---- redis_watcher.c ---- */

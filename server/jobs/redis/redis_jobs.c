@@ -23,6 +23,7 @@ void redis_jobs_write_metrics(redis_jobs *r, outbuf *b)
                   "# TYPE mecanum_redis_up gauge\n"
                   "mecanum_redis_up{conn=\"dispatcher\"} %d\n"
                   "mecanum_redis_up{conn=\"requests\"} %d\n"
+                  "mecanum_redis_up{conn=\"http\"} %d\n"
                   "# HELP mecanum_redis_reconnects_total Connections to Redis regained after a loss.\n"
                   "# TYPE mecanum_redis_reconnects_total counter\n"
                   "mecanum_redis_reconnects_total %lu\n"
@@ -44,14 +45,19 @@ void redis_jobs_write_metrics(redis_jobs *r, outbuf *b)
                   "# HELP mecanum_redis_jobs_failed_total Jobs this replica ended as failed.\n"
                   "# TYPE mecanum_redis_jobs_failed_total counter\n"
                   "mecanum_redis_jobs_failed_total %lu\n"
+                  "# HELP mecanum_redis_points_handed_back_total Points this replica gave back to the others when it stopped.\n"
+                  "# TYPE mecanum_redis_points_handed_back_total counter\n"
+                  "mecanum_redis_points_handed_back_total %lu\n"
                   "# HELP mecanum_redis_points_running Job points in this replica's pool.\n"
                   "# TYPE mecanum_redis_points_running gauge\n"
                   "mecanum_redis_points_running %zu\n",
-                  atomic_load(&r->disp.up), atomic_load(&r->req.up),
-                  atomic_load(&r->disp.reconnects) + atomic_load(&r->req.reconnects), atomic_load(&r->computed),
+                  atomic_load(&r->disp.up), atomic_load(&r->req.up), atomic_load(&r->http.up),
+                  atomic_load(&r->disp.reconnects) + atomic_load(&r->req.reconnects) +
+                      atomic_load(&r->http.reconnects),
+                  atomic_load(&r->computed),
                   atomic_load(&r->claimed), atomic_load(&r->skipped), atomic_load(&r->failed_points),
                   atomic_load(&r->cancels_seen),
-                  atomic_load(&r->failed_jobs), in_pool);
+                  atomic_load(&r->failed_jobs), atomic_load(&r->handed_back), in_pool);
 }
 
 void redis_jobs_config_sizes(redis_jobs_config *cfg, unsigned workers, const char *served_by)
@@ -66,7 +72,7 @@ void redis_jobs_config_sizes(redis_jobs_config *cfg, unsigned workers, const cha
     snprintf(cfg->replica, sizeof cfg->replica, "%.100s-%ld-%04x", served_by, (long)getpid(), tag);
 }
 
-/* r's two locks and its condition variable: 0, or a pthread error with
+/* r's three locks and its condition variable: 0, or a pthread error with
  * none of them left initialised. */
 static int sync_init(redis_jobs *r)
 {
@@ -75,9 +81,13 @@ static int sync_init(redis_jobs *r)
         return rc;
     rc = ms_mutex_init(&r->req_lock, LOCK_REDIS_REQUEST, "redis request");
     if (rc == 0) {
-        rc = clock_cond_init(&r->wake);
-        if (rc == 0)
-            return 0;
+        rc = ms_mutex_init(&r->http_lock, LOCK_REDIS_REQUEST, "redis http");
+        if (rc == 0) {
+            rc = clock_cond_init(&r->wake);
+            if (rc == 0)
+                return 0;
+            ms_mutex_destroy(&r->http_lock);
+        }
         ms_mutex_destroy(&r->req_lock);
     }
     ms_mutex_destroy(&r->lock);
@@ -101,6 +111,7 @@ int redis_jobs_create(pool *workers, const redis_jobs_config *cfg, redis_jobs **
     }
     redis_conn_init(&r->disp, &cfg->url, r->resolver, "dispatcher");
     redis_conn_init(&r->req, &cfg->url, r->resolver, "requests");
+    redis_conn_init(&r->http, &cfg->url, r->resolver, "http");
     snprintf(r->submitted_seen, sizeof r->submitted_seen, "0-0");
     rc = sync_init(r);
     if (rc != 0) { /* nothing connected yet: the connections hold nothing */
@@ -139,9 +150,11 @@ void redis_jobs_destroy(redis_jobs *r)
     redis_jobs_stop(r);
     redis_conn_close(&r->disp);
     redis_conn_close(&r->req);
+    redis_conn_close(&r->http);
     redis_resolver_free(r->resolver);
     free(r->order);
     pthread_cond_destroy(&r->wake);
+    ms_mutex_destroy(&r->http_lock);
     ms_mutex_destroy(&r->req_lock);
     ms_mutex_destroy(&r->lock);
     free(r);

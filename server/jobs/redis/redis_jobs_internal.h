@@ -20,6 +20,8 @@
 #include "redis_scripts.h"
 
 #define REDIS_WRITE_MAX 16 /* computed points written in one call at most (and the largest batch) */
+#define REDIS_STAGING_TTL "60" /* seconds a submission's staged points outlive a failure */
+#define REDIS_ORPHANS_MAX 16   /* jobs whose publication got no answer, to delete */
 
 /* A job this replica knows of (every queued one, and those it still has
  * points of): its decoded sweep (dispatcher only). */
@@ -81,11 +83,17 @@ struct redis_jobs {
     int kick;             /* under lock: a job was submitted here, read at once */
     char submitted_seen[48]; /* the last entry of RK_SUBMITTED read */
     double next_claim, next_poll, next_heartbeat;
-    /* the HTTP side's, under req_lock */
+    /* the workers' (submit, result), under req_lock */
     ms_mutex req_lock;
     redis_conn req;
+    char orphans[REDIS_ORPHANS_MAX][SWEEP_JOB_ID_LEN + 1]; /* under req_lock */
+    size_t norphans;
+    /* libmicrohttpd's thread's (info, cancel), under http_lock: never
+     * behind a worker's 10000-point submission or result */
+    ms_mutex http_lock;
+    redis_conn http;
     /* /metrics */
-    atomic_ulong computed, claimed, skipped, failed_points, cancels_seen, failed_jobs;
+    atomic_ulong computed, claimed, skipped, failed_points, cancels_seen, failed_jobs, handed_back;
 };
 
 /* out: "mecanum:<what>:<id>", RK_KEY_MAX bytes. */

@@ -80,17 +80,20 @@ out:
 
 /* ---- submit ---- */
 
-/* Under req_lock: the record, atomically against the caps; its deadline
- * (wall clock, shared by the replicas) is `waited` seconds earlier than a
- * job arriving now would get. */
+/* Under req_lock: ADMIT_LUA, checking the client's cap only (dry) or
+ * publishing the staged job, whose deadline (wall clock, shared by the
+ * replicas) is `waited` seconds earlier than a job arriving now would
+ * get.  0, -EDQUOT, -EAGAIN, -ENOTCONN (no answer: the script may have
+ * run), -EIO. */
 static int admit(redis_jobs *r, const sweep *s, const char *spec, const char *client, double waited,
-                 const char *id)
+                 const char *id, int dry)
 {
-    char hash[RK_KEY_MAX], stream[RK_KEY_MAX], cset[FQ_KEY_MAX + 32], kept[16], per[16], now_s[32], exp_s[32],
-        pts[24], models[16], dl[32];
+    char hash[RK_KEY_MAX], stream[RK_KEY_MAX], staging[RK_KEY_MAX], cset[FQ_KEY_MAX + 32], kept[16], per[16],
+        now_s[32], exp_s[32], pts[24], models[16], dl[32];
     const double now = redis_wall_s();
     redis_job_key(hash, "job", id);
     redis_job_key(stream, "points", id);
+    redis_job_key(staging, "staging", id);
     job_key(cset, sizeof cset, "client", client);
     snprintf(kept, sizeof kept, "%zu", r->cfg.max_kept);
     snprintf(per, sizeof per, "%zu", r->cfg.max_per_client);
@@ -99,7 +102,8 @@ static int admit(redis_jobs *r, const sweep *s, const char *spec, const char *cl
     snprintf(pts, sizeof pts, "%zu", s->points);
     snprintf(models, sizeof models, "%d", s->model_count - 1);
     snprintf(dl, sizeof dl, "%.3f", now - waited + r->cfg.deadline_s);
-    const char *argv[] = {"EVAL", ADMIT_LUA, "4", RK_JOBS, cset, hash, stream, id, kept, per, now_s, exp_s,
+    const char *argv[] = {"EVAL", ADMIT_LUA, "5", RK_JOBS, cset, hash, stream, staging, id, kept, per, now_s,
+                          exp_s, client, pts, dry ? "1" : "0",
                           "spec", spec, "client", client, "status", "queued", "points", pts, "done", "0",
                           "models", models, "created", now_s, "deadline", dl};
     redisReply *rep = redis_conn_argv(&r->req, (int)(sizeof argv / sizeof argv[0]), argv, NULL);
@@ -107,42 +111,83 @@ static int admit(redis_jobs *r, const sweep *s, const char *spec, const char *cl
         return -ENOTCONN;
     int rc = -EIO;
     if (redis_reply_is(rep, REDIS_REPLY_INTEGER))
-        rc = rep->integer == 0 ? 0 : rep->integer == -1 ? -EDQUOT : -EAGAIN;
+        rc = rep->integer == 0 ? 0 : rep->integer == -1 ? -EDQUOT : rep->integer == -2 ? -EAGAIN : -EIO;
     else if (redis_reply_is(rep, REDIS_REPLY_ERROR))
         fprintf(stderr, "mecanum-server: redis: admitting a job: %s\n", rep->str);
     freeReplyObject(rep);
     return rc;
 }
 
-/* Under req_lock: one entry per point in the job's stream, pipelined in
- * chunks.  NOMKSTREAM: a job ended meanwhile has no stream, and must not
- * get one back without a group or an expiry. */
-static int enqueue_points(redis_jobs *r, const char *id, size_t points)
+/* Under req_lock: one entry per point in staging:<id>, pipelined in
+ * chunks, which no dispatcher reads (ADMIT_LUA publishes it).  Its expiry
+ * is the second command sent, so a submission that fails holds nothing
+ * for long; -ENOTCONN or -EIO leave the staging to that expiry. */
+static int stage_points(redis_jobs *r, const char *id, size_t points)
 {
     enum { CHUNK = 512 };
-    char stream[RK_KEY_MAX];
-    redis_job_key(stream, "points", id);
+    char staging[RK_KEY_MAX];
+    redis_job_key(staging, "staging", id);
     for (size_t first = 0; first < points; first += CHUNK) {
         const size_t n = points - first < CHUNK ? points - first : CHUNK;
+        size_t sent = 0;
         for (size_t i = 0; i < n; i++) {
             char k[24];
             snprintf(k, sizeof k, "%zu", first + i);
-            const char *argv[] = {"XADD", stream, "NOMKSTREAM", "*", "j", id, "k", k};
-            if (redis_conn_append_argv(&r->req, 8, argv, NULL) != 0)
-                return -ENOTCONN;
+            const char *argv[] = {"XADD", staging, "*", "j", id, "k", k};
+            const char *expire[] = {"EXPIRE", staging, REDIS_STAGING_TTL};
+            if (redis_conn_append_argv(&r->req, 7, argv, NULL) != 0)
+                return -ENOTCONN; /* the connection is dropped: no reply is left for later */
+            sent++;
+            if (first + i == 0) {
+                if (redis_conn_append_argv(&r->req, 3, expire, NULL) != 0)
+                    return -ENOTCONN;
+                sent++;
+            }
         }
         int bad = 0;
-        for (size_t i = 0; i < n; i++) {
+        for (size_t i = 0; i < sent; i++) {
             redisReply *rep = redis_conn_get_reply(&r->req);
             if (!rep)
                 return -ENOTCONN;
-            bad |= !redis_reply_is(rep, REDIS_REPLY_STRING);
+            bad |= redis_reply_is(rep, REDIS_REPLY_ERROR);
             freeReplyObject(rep);
         }
         if (bad)
             return -EIO;
     }
     return 0;
+}
+
+/* Under req_lock: the jobs whose publication got no answer, deleted while
+ * Redis answers (see DROP_LUA). */
+static void drop_orphans(redis_jobs *r)
+{
+    while (r->norphans > 0) {
+        const char *id = r->orphans[r->norphans - 1];
+        char keys[5][RK_KEY_MAX];
+        static const char *const what[] = {"job", "cells", "seen", "points", "staging"};
+        for (int i = 0; i < 5; i++)
+            redis_job_key(keys[i], what[i], id);
+        const char *argv[] = {"EVAL", DROP_LUA, "6", keys[0], keys[1], keys[2], keys[3], keys[4], RK_JOBS, id};
+        redisReply *rep = redis_conn_argv(&r->req, 10, argv, NULL);
+        if (!redis_reply_is(rep, REDIS_REPLY_INTEGER)) {
+            if (rep)
+                freeReplyObject(rep);
+            return; /* tried again at the next submission */
+        }
+        freeReplyObject(rep);
+        r->norphans--;
+    }
+}
+
+/* Under req_lock: remembers a job whose publication may have run. */
+static void add_orphan(redis_jobs *r, const char *id)
+{
+    if (r->norphans == REDIS_ORPHANS_MAX) /* the oldest is left to its keys' expiry */
+        memmove(r->orphans[0], r->orphans[1], (REDIS_ORPHANS_MAX - 1) * sizeof r->orphans[0]);
+    else
+        r->norphans++;
+    snprintf(r->orphans[r->norphans - 1], sizeof r->orphans[0], "%s", id);
 }
 
 int redis_jobs_submit(redis_jobs *r, const sweep *s, const char *client, double arrived, char *id)
@@ -154,19 +199,14 @@ int redis_jobs_submit(redis_jobs *r, const sweep *s, const char *client, double 
         return -ENOMEM;
     ms_mutex_lock(&r->req_lock);
     const double waited = arrived > 0 ? clock_mono_s() - arrived : 0; /* in the queue, decoding */
-    int rc = admit(r, s, spec, client, waited, id);
+    drop_orphans(r);
+    int rc = admit(r, s, spec, client, waited, id, 1); /* a client at its cap stages nothing */
+    if (rc == 0)
+        rc = stage_points(r, id, s->points);
     if (rc == 0) {
-        rc = enqueue_points(r, id, s->points);
-        if (rc != 0) { /* not all points are in: the job cannot finish */
-            api_error e;
-            api_error_set(&e, 503, "queue_unavailable", NULL, "Redis failed while the job's points were queued");
-            redis_job_end(&r->req, &r->cfg, id, "failed", &e);
-        }
-    }
-    if (rc == 0) { /* wakes the idle replicas; a lost wake costs them POLL_S */
-        redisReply *w = redis_conn_cmd(&r->req, "XADD " RK_SUBMITTED " MAXLEN ~ 64 * j %s", id);
-        if (w)
-            freeReplyObject(w);
+        rc = admit(r, s, spec, client, waited, id, 0);
+        if (rc == -ENOTCONN) /* it may have run: the client never sees this id */
+            add_orphan(r, id);
     }
     ms_mutex_unlock(&r->req_lock);
     free(spec);
@@ -238,8 +278,8 @@ static int fill_info(const char *id, const redisReply *h, long long pttl_ms, swe
     return 0;
 }
 
-/* Under req_lock. */
-static int read_info(redis_jobs *r, const char *id, sweep_job_info *info)
+/* On c, under its lock. */
+static int read_info(redis_conn *c, const char *id, sweep_job_info *info)
 {
     char hash[RK_KEY_MAX];
     redis_job_key(hash, "job", id);
@@ -247,11 +287,10 @@ static int read_info(redis_jobs *r, const char *id, sweep_job_info *info)
     for (size_t i = 0; i < NINFO; i++)
         argv[2 + i] = INFO_FIELDS[i];
     const char *pttl[] = {"PTTL", hash};
-    if (redis_conn_append_argv(&r->req, 2 + NINFO, argv, NULL) != 0 ||
-        redis_conn_append_argv(&r->req, 2, pttl, NULL) != 0)
+    if (redis_conn_append_argv(c, 2 + NINFO, argv, NULL) != 0 || redis_conn_append_argv(c, 2, pttl, NULL) != 0)
         return -ENOTCONN;
-    redisReply *h = redis_conn_get_reply(&r->req);
-    redisReply *t = h ? redis_conn_get_reply(&r->req) : NULL;
+    redisReply *h = redis_conn_get_reply(c);
+    redisReply *t = h ? redis_conn_get_reply(c) : NULL;
     int rc = -ENOTCONN;
     if (h && t)
         rc = redis_reply_is(h, REDIS_REPLY_ARRAY) && h->elements == NINFO
@@ -266,30 +305,57 @@ static int read_info(redis_jobs *r, const char *id, sweep_job_info *info)
 
 int redis_jobs_info(redis_jobs *r, const char *id, sweep_job_info *info)
 {
-    ms_mutex_lock(&r->req_lock);
-    int rc = read_info(r, id, info);
-    ms_mutex_unlock(&r->req_lock);
+    ms_mutex_lock(&r->http_lock);
+    int rc = read_info(&r->http, id, info);
+    ms_mutex_unlock(&r->http_lock);
     return rc;
 }
 
 /* ---- result ---- */
 
+/* Every cell as a finished point writes it: a metric or an error bar is a
+ * distance, an angle's size or a speed's difference, finite and >= 0.
+ * Redis is outside the server: a cell changed there (or a record cut
+ * short) fails the job, saying which, rather than reaching a client as
+ * if computed.  0, or -EBADMSG with *e. */
+static int check_cells(const sweep *sw, size_t slots, api_error *e)
+{
+    for (size_t m = 0; m < slots; m++)
+        for (size_t k = 0; k < sw->points; k++) {
+            const double v = sw->grid[m * sw->points + k];
+            if (!isfinite(v) || v < 0) {
+                api_error_set(e, 500, "corrupt_result", NULL,
+                              "the stored %s of point %zu is %g, which no computation gives: the job's "
+                              "cells in Redis were changed",
+                              m < slots / 2 ? "metric" : "error bar", k, v);
+                return -EBADMSG;
+            }
+        }
+    return 0;
+}
+
 /* The grid from the packed cells (sweep_slots doubles per point: the
- * values, then the error bars), encoded as the in-memory job's result. */
+ * values, then the error bars), checked, encoded as the in-memory job's
+ * result.  -EBADMSG with *e: cells that no computation writes. */
 static int encode_result(redis_jobs *r, const redisReply *spec, const redisReply *cells, char **body,
-                         size_t *len)
+                         size_t *len, api_error *e)
 {
     sweep sw;
-    api_error e;
     if (!redis_reply_is(spec, REDIS_REPLY_STRING) ||
-        sweep_decode_trusted(spec->str, spec->len, &r->cfg.limits, r->cfg.max_points, &sw, &e) != 0)
+        sweep_decode_trusted(spec->str, spec->len, &r->cfg.limits, r->cfg.max_points, &sw, e) != 0)
         return -EIO;
     const size_t models = sweep_slots(&sw);
-    int rc = -EIO;
-    if (redis_reply_is(cells, REDIS_REPLY_STRING) && cells->len == 8 * models * sw.points) {
+    int rc = -EBADMSG;
+    if (!redis_reply_is(cells, REDIS_REPLY_STRING) || cells->len != 8 * models * sw.points) {
+        api_error_set(e, 500, "corrupt_result", NULL, "the job's cells in Redis are %zu bytes, not the %zu its %zu points make",
+                      redis_reply_is(cells, REDIS_REPLY_STRING) ? cells->len : 0, 8 * models * sw.points, sw.points);
+    } else {
         for (size_t k = 0; k < sw.points; k++)
             for (size_t m = 0; m < models; m++)
                 memcpy(&sw.grid[m * sw.points + k], cells->str + 8 * (k * models + m), 8);
+        rc = check_cells(&sw, models, e);
+    }
+    if (rc == 0) {
         outbuf b;
         outbuf_init(&b, 0);
         rc = sweep_write_json(&b, &sw) == 0 ? 0 : -ENOMEM;
@@ -302,6 +368,24 @@ static int encode_result(redis_jobs *r, const redisReply *spec, const redisReply
     return rc;
 }
 
+/* Under req_lock: a done job whose cells failed the check ends failed
+ * with e, and *info says so. */
+static void spoil(redis_jobs *r, const char *id, const api_error *e, sweep_job_info *info)
+{
+    char hash[RK_KEY_MAX], est[16];
+    redis_job_key(hash, "job", id);
+    snprintf(est, sizeof est, "%d", e->status);
+    const char *argv[] = {"EVAL", SPOIL_LUA, "1", hash, est, e->code, e->field, e->message};
+    redisReply *rep = redis_conn_argv(&r->req, 8, argv, NULL);
+    if (rep)
+        freeReplyObject(rep);
+    fprintf(stderr, "mecanum-server: redis: job %s failed on reading its result: %s\n", id, e->message);
+    if (read_info(&r->req, id, info) != 0 || info->status != SWEEP_FAILED) { /* say so, even if not stored */
+        info->status = SWEEP_FAILED;
+        info->error = *e;
+    }
+}
+
 int redis_jobs_result(redis_jobs *r, const char *id, sweep_job_info *info, char **body, size_t *len)
 {
     *body = NULL;
@@ -310,7 +394,7 @@ int redis_jobs_result(redis_jobs *r, const char *id, sweep_job_info *info, char 
     redis_job_key(hash, "job", id);
     redis_job_key(cells, "cells", id);
     ms_mutex_lock(&r->req_lock);
-    int rc = read_info(r, id, info);
+    int rc = read_info(&r->req, id, info);
     redisReply *spec = NULL, *grid = NULL;
     if (rc == 0 && info->status != SWEEP_DONE)
         rc = -EBUSY;
@@ -320,12 +404,19 @@ int redis_jobs_result(redis_jobs *r, const char *id, sweep_job_info *info, char 
         rc = spec && grid ? 0 : -ENOTCONN;
     }
     ms_mutex_unlock(&r->req_lock);
+    api_error e;
     if (rc == 0)
-        rc = encode_result(r, spec, grid, body, len); /* decoding: no lock needed */
+        rc = encode_result(r, spec, grid, body, len, &e); /* decoding: no lock needed */
     if (spec)
         freeReplyObject(spec);
     if (grid)
         freeReplyObject(grid);
+    if (rc == -EBADMSG) {
+        ms_mutex_lock(&r->req_lock);
+        spoil(r, id, &e, info);
+        ms_mutex_unlock(&r->req_lock);
+        rc = -EBUSY;
+    }
     return rc;
 }
 
@@ -338,22 +429,22 @@ int redis_jobs_cancel(redis_jobs *r, const char *id, sweep_job_info *info)
     redis_job_key(cells, "cells", id);
     redis_job_key(seen, "seen", id);
     redis_job_key(stream, "points", id);
-    ms_mutex_lock(&r->req_lock);
-    int rc = read_info(r, id, info);
+    ms_mutex_lock(&r->http_lock);
+    int rc = read_info(&r->http, id, info);
     if (rc == 0) {
         const char *argv[] = {"EVAL", FORGET_LUA, "5", hash, cells, seen, stream, RK_JOBS, id};
-        redisReply *rep = redis_conn_argv(&r->req, 9, argv, NULL);
+        redisReply *rep = redis_conn_argv(&r->http, 9, argv, NULL);
         const long long v = redis_reply_is(rep, REDIS_REPLY_INTEGER) ? rep->integer : -2;
         rc = !rep ? -ENOTCONN : v == 1 ? 1 : v == -1 ? -ENOENT : v == 0 ? 0 : -EIO;
         if (rep)
             freeReplyObject(rep);
         if (rc == 0) {
-            int ended = redis_job_end(&r->req, &r->cfg, id, "cancelled", NULL);
+            int ended = redis_job_end(&r->http, &r->cfg, id, "cancelled", NULL);
             rc = ended < 0 ? -ENOTCONN : 0; /* the client retries, as when Redis is down */
             if (rc == 0)
-                read_info(r, id, info);
+                read_info(&r->http, id, info);
         }
     }
-    ms_mutex_unlock(&r->req_lock);
+    ms_mutex_unlock(&r->http_lock);
     return rc;
 }

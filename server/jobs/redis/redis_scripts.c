@@ -4,43 +4,98 @@
  * redis_scripts.h. */
 #include "redis_scripts.h"
 
-/* ADMIT_LUA (redis_jobs_submit): admits a job atomically against the caps.
- * First the client's unfinished jobs (forgetting ended ones) against its
- * cap, then the kept jobs (forgetting expired ones, then deleting the
- * finished one that ended first) against max_kept; then writes the
- * record, creates the points stream with its group "workers" and adds the
- * id to the active set.  The points themselves are XADDed afterwards.
- *   KEYS  1 jobs zset, 2 client:<c> set, 3 job:<id> hash, 4 points:<id>
+/* ADMIT_LUA (redis_jobs_submit): publishes a job whose points were staged
+ * in staging:<id>, atomically against the caps, so that no dispatcher ever
+ * sees a job with part of its points and a failed submission holds no
+ * slot.  First the client's unfinished jobs (forgetting ended ones)
+ * against its cap; with ARGV 8 = 1 (the check before staging) that is all.
+ * Then the staged points are counted, the kept jobs (forgetting expired
+ * ones) checked against max_kept, making room by deleting the finished
+ * job that ended first, the client's own first (as the in-memory store
+ * does: one client's submissions do not erase another's results while
+ * it has finished jobs of its own); then the staged stream becomes
+ * points:<id> with its group "workers", the record is written, the id
+ * joins the active set and `submitted` wakes the idle dispatchers.  Every
+ * key it writes gets an expiry; the shared ones (jobs, active, submitted)
+ * are pushed out to expire_s at least.
+ *   KEYS  1 jobs zset, 2 client:<c> set, 3 job:<id> hash, 4 points:<id>,
+ *         5 staging:<id>
  *   ARGV  1 id, 2 max_kept, 3 max_per_client (0: no cap), 4 created (Unix
- *         s), 5 expire_s (for KEYS 2-4), 6... the record's field/value pairs
- *   Reply 0 admitted; -1 the client's cap is reached, -2 the kept jobs
- *         are all unfinished (for either, the job is not written) */
+ *         s), 5 expire_s, 6 client, 7 points, 8 1: check the client's cap
+ *         only, 9... the record's field/value pairs
+ *   Reply 0 admitted (or would be); -1 the client's cap is reached, -2 the
+ *         kept jobs are all unfinished, -3 the staged points are not all
+ *         there (for each, nothing is written and the staging is deleted) */
 const char ADMIT_LUA[] =
     "local P='" RK_PREFIX "'\n"
     "local function st(id) return redis.call('HGET',P..'job:'..id,'status') end\n"
+    "local function refuse(code) redis.call('DEL',KEYS[5]) return code end\n"
     "local n=0\n"
     "for _,id in ipairs(redis.call('SMEMBERS',KEYS[2])) do\n"
     "  if st(id)=='queued' then n=n+1 else redis.call('SREM',KEYS[2],id) end end\n"
-    "if tonumber(ARGV[3])>0 and n>=tonumber(ARGV[3]) then return -1 end\n"
+    "if tonumber(ARGV[3])>0 and n>=tonumber(ARGV[3]) then return refuse(-1) end\n"
+    "if ARGV[8]=='1' then return 0 end\n"
+    "if redis.call('XLEN',KEYS[5])~=tonumber(ARGV[7]) then return refuse(-3) end\n"
     "local max=tonumber(ARGV[2])\n"
     "if redis.call('ZCARD',KEYS[1])>=max then\n"
-    "  local victim,vt=nil,nil\n"
+    "  local victim,vown,vt=nil,0,0\n"
     "  for _,id in ipairs(redis.call('ZRANGE',KEYS[1],0,-1)) do\n"
-    "    local h=redis.call('HMGET',P..'job:'..id,'status','finished')\n"
+    "    local h=redis.call('HMGET',P..'job:'..id,'status','finished','client')\n"
     "    if not h[1] then redis.call('ZREM',KEYS[1],id)\n"
-    "    elseif h[1]~='queued' then local f=tonumber(h[2]) or 0\n"
-    "      if not vt or f<vt then victim,vt=id,f end end end\n"
+    "    elseif h[1]~='queued' then\n"
+    "      local f,own=tonumber(h[2]) or 0,(h[3]==ARGV[6]) and 1 or 0\n"
+    "      if not victim or own>vown or (own==vown and f<vt) then victim,vown,vt=id,own,f end end end\n"
     "  if redis.call('ZCARD',KEYS[1])>=max then\n"
-    "    if not victim then return -2 end\n"
+    "    if not victim then return refuse(-2) end\n"
     "    redis.call('DEL',P..'job:'..victim,P..'cells:'..victim,P..'seen:'..victim,P..'points:'..victim)\n"
     "    redis.call('ZREM',KEYS[1],victim) end end\n"
-    "redis.call('XGROUP','CREATE',KEYS[4],'" RK_GROUP "','0','MKSTREAM')\n" /* the first of the record's writes */
-    "redis.call('HSET',KEYS[3],unpack(ARGV,6))\n"
+    "redis.call('RENAME',KEYS[5],KEYS[4])\n"
+    "redis.call('XGROUP','CREATE',KEYS[4],'" RK_GROUP "','0')\n"
+    "redis.call('HSET',KEYS[3],unpack(ARGV,9))\n"
     "redis.call('ZADD',KEYS[1],ARGV[4],ARGV[1])\n"
     "redis.call('SADD',KEYS[2],ARGV[1])\n"
     "redis.call('SADD','" RK_ACTIVE "',ARGV[1])\n"
+    "redis.call('XADD','" RK_SUBMITTED "','MAXLEN','~','64','*','j',ARGV[1])\n"
     "for i=2,4 do redis.call('EXPIRE',KEYS[i],ARGV[5]) end\n"
+    "for _,k in ipairs({KEYS[1],'" RK_ACTIVE "','" RK_SUBMITTED "'}) do\n"
+    "  if redis.call('TTL',k)<tonumber(ARGV[5]) then redis.call('EXPIRE',k,ARGV[5]) end end\n"
     "return 0\n";
+
+/* DROP_LUA (redis_jobs_submit): deletes every trace of a job whose
+ * submission failed after ADMIT_LUA may have run (its reply was lost): the
+ * client was answered 503 and never saw the id, so nothing may keep it,
+ * least of all a slot of its client's.
+ *   KEYS  1 job:<id>, 2 cells:<id>, 3 seen:<id>, 4 points:<id>,
+ *         5 staging:<id>, 6 jobs zset
+ *   ARGV  1 id
+ *   Reply 1 there was a record, 0 none */
+const char DROP_LUA[] =
+    "local c=redis.call('HGET',KEYS[1],'client')\n"
+    "redis.call('DEL',KEYS[1],KEYS[2],KEYS[3],KEYS[4],KEYS[5])\n"
+    "redis.call('ZREM',KEYS[6],ARGV[1])\n"
+    "redis.call('SREM','" RK_ACTIVE "',ARGV[1])\n"
+    "if not c then return 0 end\n"
+    "redis.call('SREM','" RK_PREFIX "client:'..c,ARGV[1])\n"
+    "return 1\n";
+
+/* REQUEUE_LUA (the dispatcher's hand-back at a graceful stop): each entry
+ * this replica still holds is acknowledged and deleted, and its point
+ * added again as a new entry, which any replica reads at once (XREADGROUP
+ * '>') with a delivery count of 0: a stop is not a lost delivery, so
+ * rolling restarts never fail a job with point_lost.  An entry no longer
+ * pending here (claimed by another, or its job ended) is left alone.
+ *   KEYS  1 points:<id>
+ *   ARGV  1 id, then per point its entry id and k
+ *   Reply how many points were handed back */
+const char REQUEUE_LUA[] =
+    "local n=0\n"
+    "for i=2,#ARGV-1,2 do\n"
+    "  if redis.call('XACK',KEYS[1],'" RK_GROUP "',ARGV[i])==1 then\n"
+    "    redis.call('XDEL',KEYS[1],ARGV[i])\n"
+    "    redis.call('XADD',KEYS[1],'*','j',ARGV[1],'k',ARGV[i+1])\n"
+    "    n=n+1 end end\n"
+    "if n>0 then redis.call('XADD','" RK_SUBMITTED "','MAXLEN','~','64','*','j',ARGV[1]) end\n"
+    "return n\n";
 
 /* END_LUA (redis_job_end): ends a queued job as failed or cancelled; its
  * points not yet computed go with its stream, and it leaves the active set
@@ -58,6 +113,17 @@ const char END_LUA[] =
     "redis.call('DEL',KEYS[4])\n"
     "redis.call('SREM','" RK_ACTIVE "',ARGV[1])\n"
     "redis.call('SREM','" RK_PREFIX "client:'..c,ARGV[1])\n"
+    "return 1\n";
+
+/* SPOIL_LUA (redis_jobs_result): a done job whose cells fail the check on
+ * reading ends failed, with the reason, for every replica's clients.
+ *   KEYS  1 job:<id>
+ *   ARGV  1 err_status, 2 err_code, 3 err_field, 4 err_msg
+ *   Reply 1 changed, 0 not done (nothing changed) */
+const char SPOIL_LUA[] =
+    "if redis.call('HGET',KEYS[1],'status')~='done' then return 0 end\n"
+    "redis.call('HSET',KEYS[1],'status','failed','err_status',ARGV[1],'err_code',ARGV[2],'err_field',ARGV[3],"
+    "'err_msg',ARGV[4])\n"
     "return 1\n";
 
 /* FORGET_LUA (redis_jobs_cancel): a DELETE of a job that has ended deletes
@@ -78,8 +144,9 @@ const char FORGET_LUA[] =
 /* CELLS_LUA (the writer's write_cells): writes the cells of n computed
  * points and acknowledges each (XACK, XDEL) after its writes: Redis does
  * not undo a script that fails midway, so a point whose write failed stays
- * pending and is written again, never lost.  A job's last point ends it
- * done and drops its stream.  Then, in the same round trip, reads up to
+ * pending and is written again, never lost.  cells:<id> and seen:<id>,
+ * created by the first point, get the job record's expiry.  A job's last
+ * point ends it done and drops its stream.  Then, in the same round trip, reads up to
  * ARGV 1 new entries of KEYS 1 for the reader (pcall: a missing group
  * comes back as an error in the reply, not thrown).
  *   KEYS  1 the stream to read next, then per point (4 each) job:<id>,
@@ -98,7 +165,10 @@ const char CELLS_LUA[] =
     "local function cell(h,cs,sn,st,off,bytes,k,id,entry)\n"
     "  if redis.call('HGET',h,'status')~='queued' then ack(st,entry) return -1 end\n"
     "  redis.call('SETRANGE',cs,off,bytes)\n"
-    "  if redis.call('SETBIT',sn,k,1)==1 then ack(st,entry) return 0 end\n"
+    "  local seen=redis.call('SETBIT',sn,k,1)\n"
+    "  if redis.call('TTL',cs)<0 or redis.call('TTL',sn)<0 then\n" /* created just now: the job's expiry */
+    "    local t=redis.call('TTL',h) if t>0 then redis.call('EXPIRE',cs,t) redis.call('EXPIRE',sn,t) end end\n"
+    "  if seen==1 then ack(st,entry) return 0 end\n"
     "  local more=redis.call('HINCRBY',h,'done',1)<tonumber(redis.call('HGET',h,'points'))\n"
     "  ack(st,entry)\n"
     "  if more then return 1 end\n"

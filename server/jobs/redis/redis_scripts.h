@@ -16,8 +16,11 @@
 #define RK_GROUP "workers"
 #define RK_KEY_MAX 96 /* "mecanum:<what>:<id>" */
 
-extern const char ADMIT_LUA[];  /* a job in, against the caps */
+extern const char ADMIT_LUA[];  /* a staged job published, against the caps */
+extern const char DROP_LUA[];   /* every key of a job whose submission failed deleted */
+extern const char REQUEUE_LUA[]; /* a stopping replica's points handed back */
 extern const char END_LUA[];    /* a queued job failed or cancelled */
+extern const char SPOIL_LUA[];  /* a done job whose cells were tampered with failed */
 extern const char FORGET_LUA[]; /* an ended job deleted */
 extern const char CELLS_LUA[];  /* computed points written and acknowledged, the next read */
 extern const char ACK_LUA[];    /* a stream entry dropped unwritten */

@@ -198,6 +198,8 @@ int redis_write_back(redis_jobs *r)
         list = p->next;
         if (p->rc == 0) {
             written_push(r, p);
+        } else if (atomic_load(&r->stopping) && atomic_load(&p->job->cancel) && !p->job->ended) {
+            continue; /* stopped for shutdown: held (in `taken`) until handed back */
         } else if (settle_failed(r, p) == -ENOTCONN) {
             p->next = list; /* back for next time, in any order */
             ms_mutex_lock(&r->lock);
@@ -224,16 +226,51 @@ int redis_write_back(redis_jobs *r)
     return 0;
 }
 
-/* On stop: the points back from the pool and not written are let go; they
- * stay pending in Redis, for another replica. */
+/* Hands back j's points held here in one call (REQUEUE_LUA).  -ENOTCONN
+ * or -ENOMEM: those not handed back stay pending, for the claims. */
+static int hand_back_job(redis_jobs *r, const rjob *j)
+{
+    const char **argv = malloc((5 + 2 * j->inflight) * sizeof *argv);
+    char (*ks)[24] = malloc(j->inflight * sizeof *ks);
+    int rc = argv && ks ? 0 : -ENOMEM;
+    size_t n = 0;
+    for (const rpoint *p = r->taken; rc == 0 && p && n < j->inflight; p = p->next_taken) {
+        if (p->job != j)
+            continue;
+        snprintf(ks[n], sizeof ks[n], "%zu", p->k);
+        argv[5 + 2 * n] = p->entry;
+        argv[6 + 2 * n] = ks[n];
+        n++;
+    }
+    if (rc == 0 && n > 0) {
+        argv[0] = "EVAL", argv[1] = REQUEUE_LUA, argv[2] = "1", argv[3] = j->stream, argv[4] = j->id;
+        redisReply *rep = redis_conn_argv(&r->disp, (int)(5 + 2 * n), argv, NULL);
+        rc = rep ? 0 : -ENOTCONN;
+        if (redis_reply_is(rep, REDIS_REPLY_INTEGER) && rep->integer > 0)
+            atomic_fetch_add(&r->handed_back, (unsigned long)rep->integer);
+        if (rep)
+            freeReplyObject(rep);
+    }
+    free(argv);
+    free(ks);
+    return rc;
+}
+
+void redis_hand_back(redis_jobs *r)
+{
+    for (rjob *j = r->cache; j; j = j->next)
+        if (j->inflight > 0 && !j->ended && hand_back_job(r, j) != 0)
+            return;
+}
+
+/* On stop: every point still held is let go (handed back first, if Redis
+ * answered: redis_hand_back), whichever list it was on. */
 void redis_release_unwritten(redis_jobs *r)
 {
-    rpoint *left = take_done(r);
-    while (r->written)
-        redis_point_release(r, written_pop(r));
-    while (left) {
-        rpoint *p = left;
-        left = p->next;
-        redis_point_release(r, p);
-    }
+    (void)take_done(r); /* each of them is in `taken` too */
+    r->written = r->written_tail = NULL;
+    r->nwritten = 0;
+    r->waiting = NULL;
+    while (r->taken)
+        redis_point_release(r, r->taken);
 }
