@@ -182,10 +182,15 @@ target_link_libraries(test_redis_conn PRIVATE PkgConfig::TEST_HIREDIS Threads::T
 target_link_options(test_redis_conn PRIVATE -Wl,--wrap=getaddrinfo)
 add_test(NAME test_redis_conn COMMAND test_redis_conn)
 set_tests_properties(test_redis_conn PROPERTIES TIMEOUT 120) # a connect that waited for the lookup would hang here
-add_executable(test_redis test_redis.c http_client.c)
+add_executable(test_redis test_redis.c redis_harness.c http_client.c)
 target_link_libraries(test_redis PRIVATE mecanum_api CURL::libcurl Threads::Threads ZLIB::ZLIB m)
 add_test(NAME test_redis COMMAND test_redis $<TARGET_FILE:mecanum-server>)
 set_tests_properties(test_redis PROPERTIES TIMEOUT 900 SKIP_RETURN_CODE 77) # a hang detector: sanitizer builds on a loaded machine are slow
+# issue 23: Redis jobs under faults (pause, kill, restarts) and many clients
+add_executable(test_redis_faults test_redis_faults.c redis_harness.c http_client.c)
+target_link_libraries(test_redis_faults PRIVATE mecanum_api CURL::libcurl Threads::Threads m)
+add_test(NAME test_redis_faults COMMAND test_redis_faults $<TARGET_FILE:mecanum-server>)
+set_tests_properties(test_redis_faults PROPERTIES TIMEOUT 900 SKIP_RETURN_CODE 77)
 
 # The drive presets are checked against their own claims (issue 15).
 target_compile_definitions(test_motors PRIVATE PRESETS_DIR="${CMAKE_SOURCE_DIR}/presets")

@@ -38,11 +38,9 @@
 #include "check.h"
 #include "gunzip.h"
 #include "http_client.h"
+#include "redis_harness.h"
 
 static const char *binary;
-static char redis_dir[64];
-static int redis_port;
-static pid_t redis_pid;
 static char redis_arg[64], redis_name_arg[64];
 
 #define BASE "{\"models\":[\"exact\",\"approximate\"],\"torques\":{\"type\":\"constant\",\"values\":[0.05,0.25,-0.05,0.2]},\"t_end\":3,\"samples\":31}"
@@ -64,107 +62,6 @@ static char redis_arg[64], redis_name_arg[64];
 #define SIM "{\"torques\":{\"type\":\"constant\",\"values\":[0.1,0.1,0.1,0.1]},\"t_end\":1,\"samples\":11}"
 
 static const char *const ASYNC[] = {"Prefer: respond-async", "Content-Type: application/json", NULL};
-
-static double now_s(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
-
-static void pause_ms(long ms) /* between polls of a bounded loop */
-{
-    struct timespec ts = {ms / 1000, (ms % 1000) * 1000000L};
-    nanosleep(&ts, NULL);
-}
-
-/* ---- redis-server ---- */
-
-static int free_port(void)
-{
-    int fd = socket(AF_INET, SOCK_STREAM, 0);
-    struct sockaddr_in a = {.sin_family = AF_INET, .sin_addr.s_addr = htonl(INADDR_LOOPBACK)};
-    socklen_t n = sizeof a;
-    int port = -1;
-    if (fd >= 0 && bind(fd, (struct sockaddr *)&a, sizeof a) == 0 && getsockname(fd, (struct sockaddr *)&a, &n) == 0)
-        port = ntohs(a.sin_port);
-    if (fd >= 0)
-        close(fd);
-    return port;
-}
-
-/* One inline command to the test's redis-server: the start of its answer
- * (NUL-terminated) in buf; the bytes read, or -1. */
-static ssize_t redis_inline(const char *cmd, char *buf, size_t cap)
-{
-    int fd = socket(AF_INET, SOCK_STREAM, 0);
-    struct sockaddr_in a = {.sin_family = AF_INET, .sin_port = htons((uint16_t)redis_port),
-                            .sin_addr.s_addr = htonl(INADDR_LOOPBACK)};
-    const size_t n = strlen(cmd);
-    ssize_t got = -1;
-    if (fd >= 0 && connect(fd, (struct sockaddr *)&a, sizeof a) == 0 && write(fd, cmd, n) == (ssize_t)n)
-        got = read(fd, buf, cap - 1);
-    buf[got > 0 ? got : 0] = '\0';
-    if (fd >= 0)
-        close(fd);
-    return got;
-}
-
-/* 1 if it answered +OK. */
-static int redis_ok(const char *cmd)
-{
-    char buf[64];
-    return redis_inline(cmd, buf, sizeof buf) >= 3 && strncmp(buf, "+OK", 3) == 0;
-}
-
-/* Its integer answer (":n"); -1 for any other. */
-static long redis_int(const char *cmd)
-{
-    char buf[64];
-    return redis_inline(cmd, buf, sizeof buf) >= 3 && buf[0] == ':' ? strtol(buf + 1, NULL, 10) : -1;
-}
-
-/* 1 if redis answers PING with +PONG. */
-static int redis_pong(void)
-{
-    char buf[16];
-    return redis_inline("PING\r\n", buf, sizeof buf) >= 5 && strncmp(buf, "+PONG", 5) == 0;
-}
-
-static int redis_start(void)
-{
-    char port[16];
-    snprintf(port, sizeof port, "%d", redis_port);
-    redis_pid = fork();
-    if (redis_pid == 0) {
-        int null = open("/dev/null", O_WRONLY);
-        dup2(null, 1);
-        /* AOF for the restart test; fsync once a second, not per write: a
-         * disk slowed by a loaded CI machine must not break the replicas'
-         * 1 s command timeout.  redis_stop's SIGTERM flushes the file. */
-        execlp("redis-server", "redis-server", "--port", port, "--bind", "127.0.0.1", "--dir", redis_dir,
-               "--appendonly", "yes", "--appendfsync", "everysec", "--save", "", (char *)NULL);
-        _exit(127);
-    }
-    for (int i = 0; i < 500; i++) { /* up to 5 s */
-        if (redis_pong())
-            return 0;
-        pause_ms(10);
-    }
-    return -1;
-}
-
-/* SIGTERM: Redis flushes the AOF and exits. */
-static void redis_stop(void)
-{
-    kill(redis_pid, SIGTERM);
-    waitpid(redis_pid, NULL, 0);
-}
-
-static int have_redis_server(void)
-{
-    return system("command -v redis-server >/dev/null 2>&1") == 0;
-}
 
 /* ---- replicas ---- */
 
@@ -189,61 +86,6 @@ static long metric(int port, const char *name)
     return http_metric(port, name);
 }
 
-/* The job's status string (into st) and points_done; -1 if no answer. */
-static int job_status(int port, const char *id, char *st, size_t cap, long *done)
-{
-    char path[96];
-    snprintf(path, sizeof path, "/api/v1/jobs/%s", id);
-    http_reply r;
-    if (http_request(port, "GET", path, NULL, NULL, &r) != 0)
-        return -1;
-    int rc = -1;
-    cJSON *j = r.status == 200 ? cJSON_Parse(r.body) : NULL;
-    const cJSON *s = cJSON_GetObjectItemCaseSensitive(j, "status");
-    const cJSON *d = cJSON_GetObjectItemCaseSensitive(j, "points_done");
-    if (cJSON_IsString(s)) {
-        snprintf(st, cap, "%s", s->valuestring);
-        *done = cJSON_IsNumber(d) ? (long)d->valuedouble : 0;
-        rc = 0;
-    }
-    cJSON_Delete(j);
-    http_reply_free(&r);
-    return rc;
-}
-
-/* Submits body as a job at port; id out.  0 or -1. */
-static int submit(int port, const char *body, char *id, size_t cap)
-{
-    http_reply r;
-    if (http_request(port, "POST", "/api/v1/sweep", body, ASYNC, &r) != 0)
-        return -1;
-    int rc = -1;
-    cJSON *j = r.status == 202 ? cJSON_Parse(r.body) : NULL;
-    const cJSON *i = cJSON_GetObjectItemCaseSensitive(j, "id");
-    if (cJSON_IsString(i)) {
-        snprintf(id, cap, "%s", i->valuestring);
-        rc = 0;
-    } else {
-        fprintf(stderr, "  submit: %ld %s\n", r.status, r.body);
-    }
-    cJSON_Delete(j);
-    http_reply_free(&r);
-    return rc;
-}
-
-/* Polls until the job is no longer queued/running (bounded); st out. */
-static void wait_ended(int port, const char *id, char *st, size_t cap, double limit_s)
-{
-    long done = 0;
-    const double until = now_s() + limit_s;
-    st[0] = '\0';
-    while (now_s() < until) {
-        if (job_status(port, id, st, cap, &done) == 0 && strcmp(st, "queued") != 0 && strcmp(st, "running") != 0)
-            return;
-        pause_ms(50);
-    }
-}
-
 /* Waits for the job to end, through port, and checks that it failed with
  * `reason` in its status. */
 static void expect_failed(int port, const char *id, const char *reason)
@@ -258,44 +100,11 @@ static void expect_failed(int port, const char *id, const char *reason)
     http_reply_free(&r);
 }
 
-/* The job's result body (malloc'd) or NULL. */
-static char *result_of(int port, const char *id)
-{
-    char path[112];
-    snprintf(path, sizeof path, "/api/v1/jobs/%s/result", id);
-    http_reply r;
-    if (http_request(port, "GET", path, NULL, NULL, &r) != 0)
-        return NULL;
-    char *body = r.status == 200 ? strdup(r.body) : NULL;
-    if (!body)
-        fprintf(stderr, "  result: %ld %s\n", r.status, r.body);
-    http_reply_free(&r);
-    return body;
-}
-
-/* The same sweep run synchronously by a server without Redis. */
-static char *sync_reference(int port, const char *body)
-{
-    http_reply r;
-    if (http_post_json(port, "/api/v1/sweep", body, &r) != 0)
-        return NULL;
-    char *out = r.status == 200 ? strdup(r.body) : NULL;
-    http_reply_free(&r);
-    return out;
-}
-
 static void check_same(const char *got, const char *want)
 {
     CHECK(got && want && strcmp(got, want) == 0);
     if (got && want && strcmp(got, want) != 0)
         fprintf(stderr, "  result differs from the synchronous sweep:\n  %.200s\n  %.200s\n", got, want);
-}
-
-static void kill_replica(test_server *s)
-{
-    kill(s->pid, SIGKILL);
-    waitpid(s->pid, NULL, 0);
-    unlink(s->port_file);
 }
 
 /* ---- the cases ---- */
@@ -725,23 +534,9 @@ int main(int argc, char **argv)
         return 2;
     }
     binary = argv[1];
-    if (!have_redis_server()) {
-        /* CI sets MECANUM_REQUIRE_REDIS=1: there a skip would hide a set-up
-         * that stopped installing redis-server, so it fails instead */
-        const char *req = getenv("MECANUM_REQUIRE_REDIS");
-        if (req && strcmp(req, "1") == 0) {
-            fprintf(stderr, "test_redis: FAIL (MECANUM_REQUIRE_REDIS=1): redis-server is not installed\n");
-            return 1;
-        }
-        printf("test_redis: SKIPPED: redis-server is not installed (apt-get install redis-server)\n");
-        return 77;
-    }
-    snprintf(redis_dir, sizeof redis_dir, "/tmp/mecanum-redis-XXXXXX");
-    redis_port = free_port();
-    if (!mkdtemp(redis_dir) || redis_port <= 0 || redis_start() != 0) {
-        fprintf(stderr, "test_redis: cannot start redis-server\n");
-        return 1;
-    }
+    const int init = redis_harness_init("test_redis");
+    if (init != 0)
+        return init;
     snprintf(redis_arg, sizeof redis_arg, "redis://127.0.0.1:%d", redis_port);
     snprintf(redis_name_arg, sizeof redis_name_arg, "redis://localhost:%d", redis_port);
     curl_global_init(CURL_GLOBAL_ALL);
@@ -765,10 +560,7 @@ int main(int argc, char **argv)
     test_point_lost();
     test_job_deadline();
     test_end_lost_while_settling();
-    redis_stop();
-    char cmd[128];
-    snprintf(cmd, sizeof cmd, "rm -rf %s", redis_dir);
-    CHECK(system(cmd) == 0);
+    redis_harness_done();
     free(want_shared);
     free(want_slow);
     curl_global_cleanup();
