@@ -19,6 +19,8 @@ void sweep_job_info_write_json(outbuf *b, const sweep_job_info *info)
         outbuf_puts(b, ",\"expires_in_s\":");
         outbuf_double(b, info->expires_in_s, 0);
     }
+    if (info->token[0])
+        outbuf_printf(b, ",\"token\":\"%s\"", info->token);
     if (info->status == SWEEP_FAILED) {
         outbuf_puts(b, ",\"error\":");
         api_error_write_json_object(b, &info->error);

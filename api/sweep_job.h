@@ -30,6 +30,7 @@ typedef struct sweep_job_info {
     double elapsed_s;      /* since submission, or until it finished */
     double expires_in_s;   /* finished jobs: until forgotten; else < 0 */
     api_error error;       /* SWEEP_FAILED: why */
+    char token[SWEEP_JOB_ID_LEN + 1]; /* set only in the reply that creates the job */
 } sweep_job_info;
 
 const char *sweep_job_status_name(sweep_job_status s);

@@ -305,3 +305,18 @@ int raw_send_all(int fd, const char *data, size_t len)
     return 0;
 }
 
+
+int raw_request_from(const char *src, int port, const char *method, const char *path, const char *headers,
+                     char *reply, size_t cap)
+{
+    char req[1024];
+    const int n = snprintf(req, sizeof req, "%s %s HTTP/1.1\r\nHost: x\r\n%sConnection: close\r\n\r\n", method,
+                           path, headers ? headers : "");
+    const int fd = n > 0 && (size_t)n < sizeof req ? raw_connect(src, port) : -1;
+    int status = 0;
+    if (fd >= 0 && raw_send_all(fd, req, (size_t)n) == 0)
+        status = raw_read_reply(fd, 60, reply, cap);
+    if (fd >= 0)
+        close(fd);
+    return status;
+}

@@ -64,5 +64,10 @@ int raw_send_all(int fd, const char *data, size_t len);
 /* Reads one HTTP reply (head + Content-Length body) into buf (NUL-ended).
  * Returns its status, 0 if the connection closed or timed out first. */
 int raw_read_reply(int fd, double timeout_s, char *buf, size_t cap);
+/* `method path` from source address src with extra header lines (each
+ * ending "\r\n"; NULL: none) and Connection: close: the reply's status (0
+ * if none), the reply into reply. */
+int raw_request_from(const char *src, int port, const char *method, const char *path, const char *headers,
+                     char *reply, size_t cap);
 
 #endif

@@ -295,10 +295,8 @@ int submit_from(const char *src, int port, const char *body, char *id, size_t ca
 
 int get_from(const char *src, int port, const char *path, char *body, size_t cap)
 {
-    char req[512];
-    const int n = snprintf(req, sizeof req, "GET %s HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n", path);
     char *reply = malloc(cap + 4096);
-    const int status = reply ? raw_from(src, port, req, (size_t)n, reply, cap + 4096) : 0;
+    const int status = reply ? raw_request_from(src, port, "GET", path, NULL, reply, cap + 4096) : 0;
     const char *b = reply ? strstr(reply, "\r\n\r\n") : NULL;
     snprintf(body, cap, "%s", b ? b + 4 : "");
     free(reply);

@@ -228,6 +228,40 @@ static void test_reconnect_at_once(const char *id)
     CHECK(server_terminate(&s) == 0);
 }
 
+/* A job's DELETE takes its submitter or its token (issue 23: anyone with
+ * the id could delete it); reading it does not. */
+static void test_delete_rights(void)
+{
+    test_server s;
+    CHECK(spawn_with(&s, redis_arg, NULL) == 0);
+    char req[1024], reply[4096];
+    const int n = snprintf(req, sizeof req,
+                           "POST /api/v1/sweep HTTP/1.1\r\nHost: x\r\nPrefer: respond-async\r\nContent-Type: "
+                           "application/json\r\nConnection: close\r\nContent-Length: %zu\r\n\r\n%s", strlen(TINY), TINY);
+    const int fd = raw_connect("127.0.0.40", s.port);
+    CHECK(fd >= 0 && raw_send_all(fd, req, (size_t)n) == 0 && raw_read_reply(fd, 60, reply, sizeof reply) == 202);
+    if (fd >= 0)
+        close(fd);
+    const char *b = strstr(reply, "\r\n\r\n");
+    cJSON *j = b ? cJSON_Parse(b + 4) : NULL;
+    const cJSON *id = cJSON_GetObjectItemCaseSensitive(j, "id"), *tok = cJSON_GetObjectItemCaseSensitive(j, "token");
+    CHECK(cJSON_IsString(id) && cJSON_IsString(tok) && strlen(tok->valuestring) == 32);
+    char path[96], header[96], wrong[96], st[32];
+    snprintf(path, sizeof path, "/api/v1/jobs/%s", cJSON_IsString(id) ? id->valuestring : "");
+    snprintf(header, sizeof header, "X-Job-Token: %s\r\n", cJSON_IsString(tok) ? tok->valuestring : "");
+    snprintf(wrong, sizeof wrong, "X-Job-Token: %s\r\n", cJSON_IsString(id) ? id->valuestring : "");
+    wait_ended(s.port, cJSON_IsString(id) ? id->valuestring : "", st, sizeof st, 60);
+    CHECK(raw_request_from("127.0.0.41", s.port, "DELETE", path, NULL, reply, sizeof reply) == 403);
+    CHECK(strstr(reply, "\"forbidden\"") != NULL);
+    CHECK(raw_request_from("127.0.0.41", s.port, "DELETE", path, wrong, reply, sizeof reply) == 403);
+    CHECK(raw_request_from("127.0.0.41", s.port, "GET", path, NULL, reply, sizeof reply) == 200);
+    CHECK(!strstr(reply, "token")); /* given out once */
+    CHECK(raw_request_from("127.0.0.41", s.port, "DELETE", path, header, reply, sizeof reply) == 204);
+    CHECK(raw_request_from("127.0.0.40", s.port, "GET", path, NULL, reply, sizeof reply) == 404);
+    cJSON_Delete(j);
+    CHECK(server_terminate(&s) == 0);
+}
+
 /* ---- a submission cut short ---- */
 
 typedef struct submission {
@@ -552,6 +586,7 @@ int main(int argc, char **argv)
     RUN("expires", test_every_key_expires());
     RUN("reconnect", test_reconnect_at_once(victims[0]));
     RUN("tampered", test_tampered_cell(victims[1]));
+    RUN("delete", test_delete_rights());
     RUN("paused", test_paused_mid_submission());
     RUN("killed", test_killed_mid_submission());
     RUN("healthz", test_healthz_during_submission(victims[2]));

@@ -248,6 +248,32 @@ static void read_pair_until(int port, const char *loc1, const char *loc2, double
     }
 }
 
+/* Only the submitter, or a request with the job's token (given once, in
+ * the 202), may DELETE a job: an id travels in links and logs. */
+static void test_delete_rights(int port)
+{
+    http_reply r;
+    CHECK(http_request(port, "POST", "/api/v1/sweep", DIAG,
+                       (const char *const[]){"Prefer: respond-async", "Content-Type: application/json", NULL}, &r) == 0);
+    CHECK(r.status == 202);
+    cJSON *j = cJSON_Parse(r.body);
+    const cJSON *id = cJSON_GetObjectItemCaseSensitive(j, "id"), *tok = cJSON_GetObjectItemCaseSensitive(j, "token");
+    CHECK(cJSON_IsString(id) && cJSON_IsString(tok) && strlen(tok->valuestring) == 32);
+    char path[96], header[96], wrong[96], reply[4096];
+    snprintf(path, sizeof path, "/api/v1/jobs/%s", cJSON_IsString(id) ? id->valuestring : "");
+    snprintf(header, sizeof header, "X-Job-Token: %s\r\n", cJSON_IsString(tok) ? tok->valuestring : "");
+    snprintf(wrong, sizeof wrong, "X-Job-Token: %s\r\n", cJSON_IsString(id) ? id->valuestring : "");
+    CHECK(raw_request_from("127.0.0.2", port, "DELETE", path, NULL, reply, sizeof reply) == 403);
+    CHECK(strstr(reply, "\"forbidden\"") != NULL);
+    CHECK(raw_request_from("127.0.0.2", port, "DELETE", path, wrong, reply, sizeof reply) == 403);
+    CHECK(raw_request_from("127.0.0.2", port, "GET", path, NULL, reply, sizeof reply) == 200); /* reading stays open */
+    CHECK(!strstr(reply, "token")); /* given out once */
+    const int st = raw_request_from("127.0.0.2", port, "DELETE", path, header, reply, sizeof reply);
+    CHECK(st == 200 || st == 204);
+    cJSON_Delete(j);
+    http_reply_free(&r);
+}
+
 static void test_fairness_and_cancel(int port)
 {
     char loc1[128], loc2[128], st[32];
@@ -447,6 +473,7 @@ int main(int argc, char **argv)
     CHECK(server_spawn(&s, binary, args) == 0);
     test_cells_and_coincidence(s.port);
     test_job_lifecycle(s.port);
+    test_delete_rights(s.port);
     test_fairness_and_cancel(s.port);
     test_bad_sweeps(s.port);
     CHECK(server_terminate(&s) == 0);

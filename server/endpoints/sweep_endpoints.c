@@ -91,9 +91,9 @@ static void sweep_start_work(pool_item *item)
         complete_async(rs);
         return;
     }
-    char id[SWEEP_JOB_ID_LEN + 1];
+    char id[SWEEP_JOB_ID_LEN + 1], token[SWEEP_JOB_ID_LEN + 1];
     const int async = sr->prefer_async || sw.points > s->cfg.sweep_sync_points;
-    rc = async ? job_store_submit(&s->jobs, &sw, rs->client.text, rs->t0, id)
+    rc = async ? job_store_submit(&s->jobs, &sw, rs->client.text, rs->t0, id, token)
                : sweep_jobs_submit(s->sweeps, &sw, rs->client.text, rs->t0, on_sweep_done, rs, &rs->cancel, NULL);
     if (rc != 0) {
         sweep_free(&sw);
@@ -124,10 +124,12 @@ static void sweep_start_work(pool_item *item)
     sweep_job_info info;
     outbuf b;
     outbuf_init(&b, 0);
-    if (job_store_info(&s->jobs, id, &info) == 0)
+    if (job_store_info(&s->jobs, id, &info) == 0) {
+        memcpy(info.token, token, sizeof info.token); /* given out once, here */
         sweep_job_info_write_json(&b, &info);
-    else /* expired already: cannot happen with ttl >= 1 s, but say so */
-        outbuf_printf(&b, "{\"id\":\"%s\"}", id);
+    } else { /* expired already: cannot happen with ttl >= 1 s, but say so */
+        outbuf_printf(&b, "{\"id\":\"%s\",\"token\":\"%s\"}", id, token);
+    }
     rs->resp.status = 202;
     rs->resp.content_type = "application/json";
     rs->resp.body = outbuf_steal(&b, &rs->resp.len);
@@ -306,9 +308,14 @@ enum MHD_Result serve_job(request_state *rs, const char *id, const char *method)
     if (result)
         return serve_result(rs, key);
     sweep_job_info info;
-    int rc = del ? job_store_cancel(&s->jobs, key, &info) : job_store_info(&s->jobs, key, &info);
+    const char *token = del ? MHD_lookup_connection_value(rs->conn, MHD_HEADER_KIND, "X-Job-Token") : NULL;
+    int rc = del ? job_store_cancel(&s->jobs, key, rs->client.text, token, &info) : job_store_info(&s->jobs, key, &info);
     if (rc == -ENOENT)
         return send_error(rs, 404, "not_found", "no such job (unknown, expired or deleted)", NULL, NULL);
+    if (rc == -EPERM)
+        return send_error(rs, 403, "forbidden",
+                          "only the client that submitted this job, or a request with its X-Job-Token, may delete it",
+                          NULL, NULL);
     if (rc == -ENOTCONN || rc == -EIO)
         return queue_unavailable(rs, rc);
     if (rc == 1) /* a finished job, now forgotten */

@@ -3,6 +3,7 @@
 
 #include <errno.h>
 #include <stdio.h>
+#include <string.h>
 #include <sys/random.h>
 #include <sys/types.h>
 
@@ -14,6 +15,16 @@ int job_id_new(char *id)
     for (size_t i = 0; i < sizeof r; i++)
         snprintf(id + 2 * i, 3, "%02x", r[i]);
     return 0;
+}
+
+int job_token_equal(const char *want, const char *got)
+{
+    if (!got || strlen(want) != SWEEP_JOB_ID_LEN || strlen(got) != SWEEP_JOB_ID_LEN)
+        return 0;
+    unsigned char diff = 0;
+    for (size_t i = 0; i < SWEEP_JOB_ID_LEN; i++)
+        diff |= (unsigned char)(want[i] ^ got[i]);
+    return diff == 0;
 }
 
 int job_id_valid(const char *p, size_t n)

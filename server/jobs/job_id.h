@@ -16,4 +16,10 @@ int job_id_new(char *id);
 /* 1 if p[0..n-1] has the form of an id (the length, hex digits), else 0. */
 int job_id_valid(const char *p, size_t n);
 
+/* A job's token (made as an id, by job_id_new) is the proof of a client
+ * other than the submitter that it may delete the job.  1 if got (NULL:
+ * none sent) equals want, in a time that does not depend on where they
+ * differ; 0 otherwise, or if want is empty. */
+int job_token_equal(const char *want, const char *got);
+
 #endif

@@ -28,7 +28,12 @@
  * memory store, the engine is owned by the server and outlives the store's
  * handle, so destroy does nothing there).
  *
- * Errors (negated errno): -ENOENT unknown, expired or deleted id; -EBUSY a
+ * Deleting a job takes its submitter (the same client identity, as the
+ * per-client caps count it) or its token, returned once at creation:
+ * ids are unguessable, but they travel in links and logs.
+ *
+ * Errors (negated errno): -ENOENT unknown, expired or deleted id; -EPERM a
+ * DELETE by neither the submitter nor the token's holder; -EBUSY a
  * result asked of a job not done (then *info says why); -EDQUOT the
  * client's cap on unfinished jobs; -EAGAIN the store is full of unfinished
  * jobs; -EPIPE stopping; -ENOMEM; and from a shared store -ENOTCONN (its
@@ -46,16 +51,18 @@
 typedef struct job_store_ops {
     const char *name; /* "memory" or "redis", for logs */
     int result_is_work; /* 1: result() is up to SWEEP_MAX_DECODE_BYTES of work */
-    /* id: SWEEP_JOB_ID_LEN + 1 bytes, written on success.  arrived: when the
-     * request arrived (clock_mono_s; 0: now): the job's deadline counts from
-     * there, not from when its decode got a worker. */
-    int (*submit)(void *impl, sweep *s, const char *client, double arrived, char *id);
+    /* id, token: SWEEP_JOB_ID_LEN + 1 bytes each, written on success; the
+     * token lets a client other than the submitter delete the job.
+     * arrived: when the request arrived (clock_mono_s; 0: now): the job's
+     * deadline counts from there, not from when its decode got a worker. */
+    int (*submit)(void *impl, sweep *s, const char *client, double arrived, char *id, char *token);
     int (*info)(void *impl, const char *id, sweep_job_info *info);
     /* With gzip_ok the store may return a gzip stream it kept (*gzipped = 1). */
     int (*result)(void *impl, const char *id, sweep_job_info *info, int gzip_ok, char **body,
                   size_t *len, int *gzipped);
-    /* 0: an unfinished job is now cancelled; 1: a finished one is forgotten. */
-    int (*cancel)(void *impl, const char *id, sweep_job_info *info);
+    /* 0: an unfinished job is now cancelled; 1: a finished one is forgotten;
+     * -EPERM: `client` is not its submitter and `token` (NULL: none) not its. */
+    int (*cancel)(void *impl, const char *id, const char *client, const char *token, sweep_job_info *info);
     /* Appends the store's own gauges and counters (Prometheus text). */
     void (*write_metrics)(void *impl, outbuf *b);
     void (*stop)(void *impl);
@@ -67,9 +74,10 @@ typedef struct job_store {
     void *impl;
 } job_store;
 
-static inline int job_store_submit(const job_store *js, sweep *s, const char *client, double arrived, char *id)
+static inline int job_store_submit(const job_store *js, sweep *s, const char *client, double arrived, char *id,
+                                   char *token)
 {
-    return js->ops->submit(js->impl, s, client ? client : "", arrived, id);
+    return js->ops->submit(js->impl, s, client ? client : "", arrived, id, token);
 }
 static inline int job_store_info(const job_store *js, const char *id, sweep_job_info *info)
 {
@@ -80,9 +88,10 @@ static inline int job_store_result(const job_store *js, const char *id, sweep_jo
 {
     return js->ops->result(js->impl, id, info, gzip_ok, body, len, gzipped);
 }
-static inline int job_store_cancel(const job_store *js, const char *id, sweep_job_info *info)
+static inline int job_store_cancel(const job_store *js, const char *id, const char *client, const char *token,
+                                   sweep_job_info *info)
 {
-    return js->ops->cancel(js->impl, id, info);
+    return js->ops->cancel(js->impl, id, client ? client : "", token, info);
 }
 static inline void job_store_write_metrics(const job_store *js, outbuf *b)
 {

@@ -33,7 +33,8 @@ typedef enum cancel_reason {
 
 typedef struct sweep_job {
     char id[SWEEP_JOB_ID_LEN + 1];
-    char client[FQ_KEY_MAX + 1]; /* who sent it: per-client caps */
+    char client[FQ_KEY_MAX + 1]; /* who sent it: per-client caps, and who may delete it */
+    char token[SWEEP_JOB_ID_LEN + 1]; /* asynchronous: lets another client delete it */
     char points_key[FQ_KEY_MAX + 1]; /* its points' key in the pool's fair queue:
                                       * "<client> sweeps", a share of its own, so the
                                       * client's single requests do not queue behind
@@ -547,8 +548,10 @@ static int submit_refusal(sweep_jobs *m, int async, const char *client)
     return 0;
 }
 
-int sweep_jobs_submit(sweep_jobs *m, sweep *s, const char *client, double arrived, sweep_done_fn done, void *ctx,
-                      const atomic_int *abandon, char *id)
+/* sweep_jobs_submit, and the token of an asynchronous job into token
+ * (NULL: not wanted). */
+static int submit_with_token(sweep_jobs *m, sweep *s, const char *client, double arrived, sweep_done_fn done,
+                             void *ctx, const atomic_int *abandon, char *id, char *token)
 {
     sweep_job *j = calloc(1, sizeof *j);
     if (!j)
@@ -558,7 +561,7 @@ int sweep_jobs_submit(sweep_jobs *m, sweep *s, const char *client, double arrive
     j->done_fn = done;
     j->ctx = ctx;
     j->abandon = done ? abandon : NULL;
-    if (is_async(j) && job_id_new(j->id) != 0) {
+    if (is_async(j) && (job_id_new(j->id) != 0 || job_id_new(j->token) != 0)) {
         free(j);
         return -EIO;
     }
@@ -580,6 +583,8 @@ int sweep_jobs_submit(sweep_jobs *m, sweep *s, const char *client, double arrive
         if (is_async(j)) {
             m->kept++;
             memcpy(id, j->id, sizeof j->id);
+            if (token)
+                memcpy(token, j->token, sizeof j->token);
         }
         m->events++;
         pthread_cond_signal(&m->wake);
@@ -588,6 +593,12 @@ int sweep_jobs_submit(sweep_jobs *m, sweep *s, const char *client, double arrive
     if (rc != 0)
         free(j);
     return rc;
+}
+
+int sweep_jobs_submit(sweep_jobs *m, sweep *s, const char *client, double arrived, sweep_done_fn done, void *ctx,
+                      const atomic_int *abandon, char *id)
+{
+    return submit_with_token(m, s, client, arrived, done, ctx, abandon, id, NULL);
 }
 
 /* Under the lock. */
@@ -656,12 +667,14 @@ int sweep_jobs_result(sweep_jobs *m, const char *id, sweep_job_info *info, int g
     return rc;
 }
 
-int sweep_jobs_cancel(sweep_jobs *m, const char *id, sweep_job_info *info)
+int sweep_jobs_cancel(sweep_jobs *m, const char *id, const char *client, const char *token, sweep_job_info *info)
 {
     int rc = -ENOENT;
     ms_mutex_lock(&m->lock);
     sweep_job *j = find(m, id);
-    if (j && is_unfinished(j)) {
+    if (j && strcmp(j->client, client ? client : "") != 0 && !job_token_equal(j->token, token)) {
+        rc = -EPERM;
+    } else if (j && is_unfinished(j)) {
         cancel_job(m, j, BY_USER);
         fill_info(j, info);
         rc = 0;
@@ -719,9 +732,9 @@ void sweep_jobs_destroy(sweep_jobs *m)
 }
 
 /* The memory store of job_store.h: asynchronous jobs in this engine. */
-static int store_submit(void *impl, sweep *s, const char *client, double arrived, char *id)
+static int store_submit(void *impl, sweep *s, const char *client, double arrived, char *id, char *token)
 {
-    return sweep_jobs_submit(impl, s, client, arrived, NULL, NULL, NULL, id);
+    return submit_with_token(impl, s, client, arrived, NULL, NULL, NULL, id, token);
 }
 static int store_info(void *impl, const char *id, sweep_job_info *info)
 {
@@ -732,9 +745,9 @@ static int store_result(void *impl, const char *id, sweep_job_info *info, int gz
 {
     return sweep_jobs_result(impl, id, info, gzip_ok, body, len, gzipped);
 }
-static int store_cancel(void *impl, const char *id, sweep_job_info *info)
+static int store_cancel(void *impl, const char *id, const char *client, const char *token, sweep_job_info *info)
 {
-    return sweep_jobs_cancel(impl, id, info);
+    return sweep_jobs_cancel(impl, id, client, token, info);
 }
 static void store_no_metrics(void *impl, outbuf *b)
 {

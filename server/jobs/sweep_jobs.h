@@ -122,9 +122,11 @@ int sweep_jobs_result(sweep_jobs *m, const char *id, sweep_job_info *info, int g
 /*
  * DELETE: an unfinished job is cancelled (its points stop, workers freed)
  * and kept as "cancelled" until it expires; returns 0.  A finished job is
- * forgotten; returns 1.  -ENOENT if unknown.  *info is the state after.
+ * forgotten; returns 1.  -ENOENT if unknown; -EPERM (nothing changed)
+ * unless `client` submitted it or `token` (NULL: none) is its token (given
+ * out by the job store's submit).  *info is the state after.
  */
-int sweep_jobs_cancel(sweep_jobs *m, const char *id, sweep_job_info *info);
+int sweep_jobs_cancel(sweep_jobs *m, const char *id, const char *client, const char *token, sweep_job_info *info);
 
 /* Sweeps queued or running, and job records kept (in this process). */
 void sweep_jobs_counts(sweep_jobs *m, size_t *active, size_t *kept);

@@ -162,9 +162,9 @@ void redis_jobs_destroy(redis_jobs *r)
 
 /* ---- the Redis store of job_store.h ---- */
 
-static int store_submit(void *impl, sweep *s, const char *client, double arrived, char *id)
+static int store_submit(void *impl, sweep *s, const char *client, double arrived, char *id, char *token)
 {
-    int rc = redis_jobs_submit(impl, s, client, arrived, id);
+    int rc = redis_jobs_submit(impl, s, client, arrived, id, token);
     if (rc == 0)
         sweep_free(s); /* Redis has its spec: the replicas decode their own */
     return rc;
@@ -180,9 +180,9 @@ static int store_result(void *impl, const char *id, sweep_job_info *info, int gz
     *gzipped = 0;
     return redis_jobs_result(impl, id, info, body, len);
 }
-static int store_cancel(void *impl, const char *id, sweep_job_info *info)
+static int store_cancel(void *impl, const char *id, const char *client, const char *token, sweep_job_info *info)
 {
-    return redis_jobs_cancel(impl, id, info);
+    return redis_jobs_cancel(impl, id, client, token, info);
 }
 static void store_write_metrics(void *impl, outbuf *b)
 {

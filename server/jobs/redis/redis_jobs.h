@@ -6,7 +6,8 @@
  *
  * Data (every key starts with "mecanum:"; one Redis, not Redis Cluster):
  *   job:<id>    hash: spec (the sweep as JSON, axes as explicit values),
- *               client, status (queued | done | failed | cancelled; a queued
+ *               client, token (lets another client delete it), status
+ *               (queued | done | failed | cancelled; a queued
  *               job with points done reads "running"), points, done, models,
  *               created, deadline, finished (Unix seconds), err_* (failed).
  *   cells:<id>  string of packed doubles in host byte order: slot m of
@@ -120,10 +121,10 @@ void redis_jobs_config_sizes(redis_jobs_config *cfg, unsigned workers, const cha
 /* Starts the dispatcher (Redis may be down: it keeps trying).  0 or -errno. */
 int redis_jobs_create(pool *workers, const redis_jobs_config *cfg, redis_jobs **out);
 
-/* id: SWEEP_JOB_ID_LEN + 1 bytes.  The deadline counts from `arrived`
- * (clock_mono_s; 0: now).  0, -EDQUOT (client cap), -EAGAIN (kept jobs full
- * of unfinished ones), -ENOTCONN, -ENOMEM, -EIO. */
-int redis_jobs_submit(redis_jobs *r, const sweep *s, const char *client, double arrived, char *id);
+/* id, token: SWEEP_JOB_ID_LEN + 1 bytes each.  The deadline counts from
+ * `arrived` (clock_mono_s; 0: now).  0, -EDQUOT (client cap), -EAGAIN
+ * (kept jobs full of unfinished ones), -ENOTCONN, -ENOMEM, -EIO. */
+int redis_jobs_submit(redis_jobs *r, const sweep *s, const char *client, double arrived, char *id, char *token);
 
 /* 0, -ENOENT, -ENOTCONN, -EIO (a record that makes no sense). */
 int redis_jobs_info(redis_jobs *r, const char *id, sweep_job_info *info);
@@ -133,8 +134,8 @@ int redis_jobs_info(redis_jobs *r, const char *id, sweep_job_info *info);
 int redis_jobs_result(redis_jobs *r, const char *id, sweep_job_info *info, char **body, size_t *len);
 
 /* As sweep_jobs_cancel: 0 cancelled, 1 finished and forgotten, -ENOENT,
- * -ENOTCONN. */
-int redis_jobs_cancel(redis_jobs *r, const char *id, sweep_job_info *info);
+ * -EPERM (neither its client nor its token), -ENOTCONN. */
+int redis_jobs_cancel(redis_jobs *r, const char *id, const char *client, const char *token, sweep_job_info *info);
 
 /* This replica's gauges and counters (Prometheus text). */
 void redis_jobs_write_metrics(redis_jobs *r, outbuf *b);

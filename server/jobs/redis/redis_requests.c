@@ -86,7 +86,7 @@ out:
  * get.  0, -EDQUOT, -EAGAIN, -ENOTCONN (no answer: the script may have
  * run), -EIO. */
 static int admit(redis_jobs *r, const sweep *s, const char *spec, const char *client, double waited,
-                 const char *id, int dry)
+                 const char *id, const char *token, int dry)
 {
     char hash[RK_KEY_MAX], stream[RK_KEY_MAX], staging[RK_KEY_MAX], cset[FQ_KEY_MAX + 32], kept[16], per[16],
         now_s[32], exp_s[32], pts[24], models[16], dl[32];
@@ -104,7 +104,7 @@ static int admit(redis_jobs *r, const sweep *s, const char *spec, const char *cl
     snprintf(dl, sizeof dl, "%.3f", now - waited + r->cfg.deadline_s);
     const char *argv[] = {"EVAL", ADMIT_LUA, "5", RK_JOBS, cset, hash, stream, staging, id, kept, per, now_s,
                           exp_s, client, pts, dry ? "1" : "0",
-                          "spec", spec, "client", client, "status", "queued", "points", pts, "done", "0",
+                          "spec", spec, "client", client, "token", token, "status", "queued", "points", pts, "done", "0",
                           "models", models, "created", now_s, "deadline", dl};
     redisReply *rep = redis_conn_argv(&r->req, (int)(sizeof argv / sizeof argv[0]), argv, NULL);
     if (!rep)
@@ -190,9 +190,9 @@ static void add_orphan(redis_jobs *r, const char *id)
     snprintf(r->orphans[r->norphans - 1], sizeof r->orphans[0], "%s", id);
 }
 
-int redis_jobs_submit(redis_jobs *r, const sweep *s, const char *client, double arrived, char *id)
+int redis_jobs_submit(redis_jobs *r, const sweep *s, const char *client, double arrived, char *id, char *token)
 {
-    if (job_id_new(id) != 0)
+    if (job_id_new(id) != 0 || job_id_new(token) != 0)
         return -EIO;
     char *spec = encode_spec(s);
     if (!spec)
@@ -200,11 +200,11 @@ int redis_jobs_submit(redis_jobs *r, const sweep *s, const char *client, double 
     ms_mutex_lock(&r->req_lock);
     const double waited = arrived > 0 ? clock_mono_s() - arrived : 0; /* in the queue, decoding */
     drop_orphans(r);
-    int rc = admit(r, s, spec, client, waited, id, 1); /* a client at its cap stages nothing */
+    int rc = admit(r, s, spec, client, waited, id, token, 1); /* a client at its cap stages nothing */
     if (rc == 0)
         rc = stage_points(r, id, s->points);
     if (rc == 0) {
-        rc = admit(r, s, spec, client, waited, id, 0);
+        rc = admit(r, s, spec, client, waited, id, token, 0);
         if (rc == -ENOTCONN) /* it may have run: the client never sees this id */
             add_orphan(r, id);
     }
@@ -422,7 +422,26 @@ int redis_jobs_result(redis_jobs *r, const char *id, sweep_job_info *info, char 
 
 /* ---- cancel ---- */
 
-int redis_jobs_cancel(redis_jobs *r, const char *id, sweep_job_info *info)
+/* On the http connection, under its lock: 0 if `client` submitted job id
+ * or `token` is its, -EPERM if not, -ENOTCONN. */
+static int may_delete(redis_jobs *r, const char *hash, const char *client, const char *token)
+{
+    redisReply *h = redis_conn_cmd(&r->http, "HMGET %s client token", hash);
+    if (!h)
+        return -ENOTCONN;
+    int rc = -EPERM;
+    if (redis_reply_is(h, REDIS_REPLY_ARRAY) && h->elements == 2) {
+        char who[FQ_KEY_MAX + 1], want[SWEEP_JOB_ID_LEN + 1];
+        copy_str(who, sizeof who, h->element[0]);
+        copy_str(want, sizeof want, h->element[1]);
+        if (strcmp(who, client) == 0 || job_token_equal(want, token))
+            rc = 0;
+    }
+    freeReplyObject(h);
+    return rc;
+}
+
+int redis_jobs_cancel(redis_jobs *r, const char *id, const char *client, const char *token, sweep_job_info *info)
 {
     char hash[RK_KEY_MAX], cells[RK_KEY_MAX], seen[RK_KEY_MAX], stream[RK_KEY_MAX];
     redis_job_key(hash, "job", id);
@@ -431,6 +450,8 @@ int redis_jobs_cancel(redis_jobs *r, const char *id, sweep_job_info *info)
     redis_job_key(stream, "points", id);
     ms_mutex_lock(&r->http_lock);
     int rc = read_info(&r->http, id, info);
+    if (rc == 0)
+        rc = may_delete(r, hash, client, token);
     if (rc == 0) {
         const char *argv[] = {"EVAL", FORGET_LUA, "5", hash, cells, seen, stream, RK_JOBS, id};
         redisReply *rep = redis_conn_argv(&r->http, 9, argv, NULL);
