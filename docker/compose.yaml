@@ -1,4 +1,6 @@
 # Three replicas of mecanum-server behind nginx; the page on http://localhost:8080
+#   (umask 077; mkdir -p docker/secrets; head -c 24 /dev/urandom | base64 > docker/secrets/redis-password)
+#   chmod 0644 docker/secrets/redis-password   # read by the containers' users; the directory stays 0700
 #   docker compose -f docker/compose.yaml up --build
 # Each response's X-Served-By header names the replica (its host name).
 x-app: &app
@@ -16,7 +18,11 @@ x-app: &app
     MECANUM_TRUSTED_PROXY: "172.16.0.0/12,192.168.0.0/16,10.0.0.0/8"
     # Sweep jobs live in Redis: any replica answers /api/v1/jobs/..., all
     # of them compute a job's points, and a job survives a replica's death.
+    # Redis requires a password, read from the secret (never in the URL,
+    # which `docker inspect` shows).
     MECANUM_REDIS: "redis://redis:6379/0"
+    MECANUM_REDIS_PASSWORD_FILE: /run/secrets/redis-password
+  secrets: [redis-password]
   depends_on: [redis]
   restart: unless-stopped
   stop_grace_period: 15s
@@ -34,6 +40,9 @@ services:
       dockerfile: docker/redis.Dockerfile
     volumes:
       - redis-data:/data   # the append-only file: running jobs survive a restart
+    environment:
+      REDIS_MAXMEMORY: 256mb   # 64 jobs of 10000 points take about 100 MB at their peak
+    secrets: [redis-password]  # requirepass, from /run/secrets/redis-password
     restart: unless-stopped
   app1:
     <<: *app
@@ -56,3 +65,6 @@ services:
     stop_grace_period: 15s # nginx finishes in-flight requests (SIGQUIT)
 volumes:
   redis-data:
+secrets:
+  redis-password:
+    file: ./secrets/redis-password

@@ -52,6 +52,12 @@ done
 
 # :latest for compose.yaml, the release (CMakeLists.txt) for docker/k8s/
 version=$(sed -n 's/^project(mecanum_sim VERSION \([0-9.]*\).*/\1/p' CMakeLists.txt)
+# the stack's Redis password (a compose secret), made once per checkout
+if [ ! -s docker/secrets/redis-password ]; then
+  (umask 077; mkdir -p docker/secrets; head -c 24 /dev/urandom | base64 >docker/secrets/redis-password)
+  chmod 0644 docker/secrets/redis-password # the containers' users read it; docker/secrets stays 0700
+fi
+
 t0=$(date +%s)
 for image in mecanum-sim:Dockerfile mecanum-sim-lb:nginx.Dockerfile mecanum-sim-redis:redis.Dockerfile; do
   "$engine" build "${build_flags[@]}" -q -t "${image%%:*}:latest" -t "${image%%:*}:$version" -f "docker/${image#*:}" . >/dev/null
@@ -67,6 +73,11 @@ for i in $(seq 1 60); do
   [ "$i" = 60 ] && die "no /healthz through nginx after 60 s"
 done
 ok "/healthz through nginx"
+# issue 23: the stack's Redis requires its password (redis-start, from the secret)
+redis_c=$("$engine" ps -q --filter "label=com.docker.compose.project=$project" \
+  --filter "label=com.docker.compose.service=redis" | head -n 1)
+noauth=$("$engine" exec "$redis_c" redis-cli ping 2>&1 || true)
+case "$noauth" in *NOAUTH*) ok "Redis refuses a client without the password" ;; *) die "Redis answered without a password: $noauth" ;; esac
 
 json='Content-Type: application/json'
 sim='{"model":"exact","torques":{"type":"constant","values":[0.05,0.25,-0.05,0.2]},"t_end":4,"samples":401}'
