@@ -18,6 +18,9 @@
  *               per job (10000 points x 1 model, 2 slots: 160 kB).
  *   seen:<id>   bitmap, bit k set when point k's cells are in: `done`
  *               counts each point once however often it was computed.
+ *   staging:<id> the points stream while a submission writes it (expires
+ *               after REDIS_STAGING_TTL): no dispatcher reads it; ADMIT_LUA
+ *               renames it points:<id> when every point is in.
  *   points:<id> stream, one entry {j: id, k: point} per point, read by its
  *               consumer group "workers" (one consumer per replica process
  *               that read from it); deleted when the job ends, so the
@@ -25,12 +28,24 @@
  *   active      set of the queued jobs' ids: the streams to read from.
  *   submitted   stream (about 64 entries kept), one entry per job whose
  *               points are all queued: it wakes idle dispatchers.
- *   jobs        sorted set of kept job ids (cap: max_kept, cluster-wide).
+ *   jobs        sorted set of kept job ids (cap: max_kept, cluster-wide;
+ *               full, a new job forgets the finished one that ended first,
+ *               its client's own first, as the in-memory store does).
  *   client:<c>  set of a client's unfinished job ids (cap: max_per_client).
- * Every key of a job expires (EXPIRE) deadline + ttl after submission and
- * ttl after the job ends.  Admission, a point's cells and the end of a job
- * are each one Lua script, so caps, "done" and the active set hold across
- * replicas.
+ * Every key expires: a job's deadline + ttl after submission and ttl after
+ * the job ends (cells:<id> and seen:<id> take the record's expiry when the
+ * first point creates them); jobs, active and submitted are pushed out to
+ * deadline + ttl at each admission.  Admission, a point's cells and the
+ * end of a job are each one Lua script, so caps, "done" and the active set
+ * hold across replicas.
+ *
+ * Submission is atomic: the points are staged first, then one script
+ * checks the caps and publishes the job whole (record, stream, group,
+ * active set, wake-up), so no dispatcher sees a job with part of its
+ * points.  A submission that fails before leaves only the staging, which
+ * expires and holds no client slot; one whose publication got no answer
+ * (it may have run) is deleted at this replica's next submission
+ * (DROP_LUA), since its client was answered 503 and never saw the id.
  *
  * Fair sharing: a stream per job, not one for all, so that jobs take turns.
  * Each dispatcher re-reads the active set every POLL_S (sorted by id) and
@@ -47,6 +62,12 @@
  * dies leaves its points pending in the group, and another replica takes
  * them (XAUTOCLAIM) once idle for claim_after_s.  A point delivered
  * MAX_DELIVERIES times without being written fails its job, saying so.
+ * A replica that stops gracefully hands the points it holds back at once
+ * (REQUEUE_LUA: each acknowledged and queued again as a new entry), so a
+ * stop is not counted as a lost delivery and rolling restarts never fail
+ * a job with point_lost.  Cells are checked when a result is read (finite,
+ * >= 0, as many as the spec's points need): a job whose cells were changed
+ * in Redis fails, saying so, instead of answering them.
  *
  * Threads:
  *   - One dispatcher thread (created here) owns its own Redis connection:
@@ -60,20 +81,24 @@
  *     waits in Redis (XREAD BLOCK on `submitted`) rather than sleeping.
  *   - The pool's workers run one point each (sweep_run_point) and hand the
  *     outcome back to the dispatcher; they never talk to Redis.
- *   - Any other thread (MHD's, a worker decoding a sweep) submits, queries,
- *     fetches results and cancels through a second connection.
+ *   - The pool's workers (decoding a sweep, rebuilding a result) submit
+ *     jobs and read results through a second connection, `req`.
+ *   - libmicrohttpd's thread reads a job's status and cancels through a
+ *     third, `http`, so it never waits behind a worker's 10000-point
+ *     submission or a result being read; only for its own round trip.
  *   - Redis's host name is looked up on a short-lived thread of its own
  *     (redis_resolve.h): neither connection waits for DNS, so a resolver
  *     that hangs costs a 503 queue_unavailable, never a held MHD thread.
  *
- * Lock rule: `req_lock` serialises the second connection (hiredis is not
- * thread-safe); the dispatcher's connection is touched by its thread only.
- * `lock` guards the local job cache, the done list and the counters; it is
- * never held while a point runs, while talking to Redis or while
- * submitting to the pool.  The two locks are never held together.  In
- * the lock order (server/README.md) `req_lock` is the outermost lock of
- * the server (LOCK_REDIS_REQUEST): a connect under it reads the
- * resolver's address, whose lock nests inside; `lock` is a leaf.
+ * Lock rule: `req_lock` serialises the second connection and `http_lock`
+ * the third (hiredis is not thread-safe); the dispatcher's connection is
+ * touched by its thread only.  `lock` guards the done list, `in_pool` and
+ * `kick`; it is never held while a point runs, while talking to Redis or
+ * while submitting to the pool.  No two of the three are held together.
+ * In the lock order (server/README.md) `req_lock` and `http_lock` are the
+ * outermost locks of the server (LOCK_REDIS_REQUEST, never nested in each
+ * other): a connect under either reads the resolver's address, whose lock
+ * nests inside; `lock` is a leaf.
  *
  * Ownership: redis_jobs_submit copies what it needs; the caller keeps *s.
  * Results are copies in bulk memory (model/bulk.h) the caller bulk_free()s.
