@@ -68,7 +68,9 @@ int __wrap_getaddrinfo(const char *node, const char *service, const struct addri
     return __real_getaddrinfo("127.0.0.1", service, hints, res);
 }
 
-/* The fake Redis: one client at a time; +PONG for every read. */
+/* The fake Redis: one client at a time; +PONG for every read, and after
+ * it an unasked +STALE for a read holding STALE; it closes the
+ * connection after answering one holding BYE (as a restarted Redis). */
 static int listen_fd = -1;
 
 static void *fake_redis(void *arg)
@@ -79,9 +81,13 @@ static void *fake_redis(void *arg)
         if (c < 0)
             return NULL; /* the test closed the listener */
         char buf[512];
-        while (read(c, buf, sizeof buf) > 0)
-            if (write(c, "+PONG\r\n", 7) != 7)
+        ssize_t n;
+        while ((n = read(c, buf, sizeof buf - 1)) > 0) {
+            buf[n] = '\0';
+            const char *reply = strstr(buf, "STALE") ? "+PONG\r\n+STALE\r\n" : "+PONG\r\n";
+            if (write(c, reply, strlen(reply)) != (ssize_t)strlen(reply) || strstr(buf, "BYE"))
                 break;
+        }
         close(c);
     }
 }
@@ -163,6 +169,26 @@ static void test_connects_through_the_resolver(int port)
     CHECK(is_pong(redis_conn_cmd(&c, "PING")));
     CHECK(atomic_load(&c.reconnects) == 1);
     CHECK(atomic_load(&lookups_on_caller) == 0);
+
+    /* A reply nobody asked for (as a pipeline cut short would leave) is
+     * never read as the next command's: the connection is replaced. */
+    CHECK(is_pong(redis_conn_cmd(&c, "PING STALE")));
+    for (int i = 0; i < 3; i++) /* each answer its own, whenever the +STALE arrived */
+        CHECK(is_pong(redis_conn_cmd(&c, "PING")));
+    /* Closed by Redis while idle (a restart): the next command reconnects
+     * at once, rather than failing and waiting RETRY_S. */
+    const unsigned long before = atomic_load(&c.reconnects);
+    CHECK(is_pong(redis_conn_cmd(&c, "PING BYE")));
+    int closed = 0; /* until the fake's close has arrived */
+    for (int i = 0; i < 15000 && !closed; i++) {
+        char b;
+        closed = recv(c.ctx->fd, &b, 1, MSG_PEEK | MSG_DONTWAIT) == 0;
+        if (!closed)
+            nap();
+    }
+    CHECK(closed);
+    CHECK(is_pong(redis_conn_cmd(&c, "PING")));
+    CHECK(atomic_load(&c.reconnects) == before + 1);
 
     redis_conn_close(&c);
     redis_resolver_free(res);

@@ -101,10 +101,14 @@ static void not_reached(redis_conn *c, const char *addr, const char *why)
 }
 
 /* 1 when the idle connection has something to say: Redis closed it (a
- * restart, its timeout) or sent bytes nobody asked for.  Either way the
- * next command on it would fail or read the wrong reply. */
+ * restart, its timeout) or sent bytes nobody asked for (in hiredis's
+ * buffer, or still in the socket).  Either way the next command on it
+ * would fail or read the wrong reply. */
 static int gone_stale(const redis_conn *c)
 {
+    const redisReader *rd = c->ctx->reader;
+    if (rd && rd->pos < rd->len)
+        return 1;
     char b;
     const ssize_t n = recv(c->ctx->fd, &b, 1, MSG_PEEK | MSG_DONTWAIT);
     return n >= 0 || (errno != EAGAIN && errno != EWOULDBLOCK && errno != EINTR);
@@ -115,7 +119,7 @@ int redis_conn_ensure(redis_conn *c)
     if (c->ctx && c->unread == 0 && gone_stale(c)) {
         /* not a failure of Redis: reconnect now, not after RETRY_S, so the
          * first request after a Redis restart does not get a 503 */
-        redis_conn_drop(c, "closed by Redis while idle");
+        redis_conn_drop(c, "closed by Redis, or holding a reply nobody asked for");
         c->retry_at = 0;
     }
     if (c->ctx)
