@@ -63,6 +63,14 @@ static int spawn_with(test_server *s, const char *url, const char *const *args)
     return http_metric_await_at_least(s->port, "mecanum_redis_up{conn=\"dispatcher\"}", 1, 30) == 1 ? 0 : -1;
 }
 
+/* DELETE of job id from source address src (its submitter): the status. */
+static int delete_from(const char *src, int port, const char *id)
+{
+    char path[96], reply[4096];
+    snprintf(path, sizeof path, "/api/v1/jobs/%s", id);
+    return raw_request_from(src, port, "DELETE", path, NULL, reply, sizeof reply);
+}
+
 static int delete_job(int port, const char *id)
 {
     char path[96];
@@ -77,19 +85,33 @@ static int delete_job(int port, const char *id)
 
 /* ---- Redis's answers (RESP) ---- */
 
-/* The bulk strings of an array reply ("*n\r\n$len\r\nstr\r\n..."), each
- * NUL-terminated in place, into out (cap of them).  Their count. */
+/* The bulk strings of a reply, arrays flattened ("*n\r\n$len\r\nstr\r\n:5\r\n
+ * ..."), each NUL-terminated in place ("" for a nil), into out (cap of
+ * them); integers and array heads are stepped over.  Their count. */
 static size_t resp_strings(char *reply, char **out, size_t cap)
 {
+    static char nil[] = "";
     size_t n = 0;
-    char *p = reply[0] == '*' ? strstr(reply, "\r\n") : NULL;
-    while (p && n < cap && (p = strstr(p, "\r\n$"))) {
-        const long len = strtol(p + 3, &p, 10);
-        if (len < 0 || strncmp(p, "\r\n", 2) != 0)
+    char *p = reply;
+    while (*p && n < cap) {
+        if (*p != '$') { /* '*', ':', '+': to the next line */
+            p = strstr(p, "\r\n");
+            if (!p)
+                break;
+            p += 2;
+            continue;
+        }
+        const long len = strtol(p + 1, &p, 10);
+        if (strncmp(p, "\r\n", 2) != 0)
             break;
+        if (len < 0) {
+            out[n++] = nil;
+            p += 2;
+            continue;
+        }
         out[n++] = p + 2;
         p[2 + len] = '\0';
-        p += 2 + len + 1;
+        p += 2 + len + 2;
     }
     return n;
 }
@@ -104,11 +126,6 @@ static long command_calls(const char *cmd)
         return -1;
     const char *p = strstr(buf, want);
     return p ? strtol(p + strlen(want), NULL, 10) : 0;
-}
-
-static long metric_up_http(int port)
-{
-    return http_metric(port, "mecanum_redis_up{conn=\"http\"}");
 }
 
 /* ---- the cases ---- */
@@ -151,36 +168,66 @@ static void test_per_client_eviction(char victims[5][64])
     CHECK(server_terminate(&s) == 0);
 }
 
-/* Every key the jobs left has an expiry (TTL > 0): before, cells:<id> and
- * seen:<id> had none (TTL -1), and lived forever. */
-static void test_every_key_expires(void)
+/* How many of Redis's keys have no expiry (TTL <= 0), said on stderr;
+ * *keys and *cells: how many keys, and of them cells:<id>. */
+static int keys_without_expiry(size_t *keys, int *cells)
 {
-    static char keys[1 << 20];
+    static char buf[1 << 20];
     char *names[4096];
-    CHECK(redis_inline("KEYS mecanum:*\r\n", keys, sizeof keys) > 0);
-    const size_t n = resp_strings(keys, names, 4096);
-    int cells = 0, without = 0;
+    if (redis_inline("KEYS mecanum:*\r\n", buf, sizeof buf) <= 0)
+        return -1;
+    const size_t n = resp_strings(buf, names, 4096);
+    int without = 0;
+    *cells = 0;
     for (size_t i = 0; i < n; i++) {
         char cmd[160];
         snprintf(cmd, sizeof cmd, "TTL %s\r\n", names[i]);
         const long ttl = redis_int(cmd);
-        cells += strncmp(names[i], "mecanum:cells:", 14) == 0;
+        *cells += strncmp(names[i], "mecanum:cells:", 14) == 0;
         if (ttl <= 0) {
             without++;
             fprintf(stderr, "  %s: TTL %ld\n", names[i], ttl);
         }
     }
-    printf("  %zu keys after the jobs (%d cells:<id>), %d without an expiry\n", n, cells, without);
-    CHECK(n > 0 && cells > 0 && without == 0);
+    *keys = n;
+    return without;
+}
+
+/* Every key has an expiry (TTL > 0), while a job runs and after the jobs:
+ * before, cells:<id> and seen:<id> had none until their job ended, so a
+ * job that never ended kept them for ever. */
+static void test_every_key_expires(void)
+{
+    test_server s;
+    CHECK(spawn_with(&s, redis_arg, NULL) == 0);
+    char id[64], st[32];
+    long done = 0;
+    CHECK(submit(s.port, BIG, id, sizeof id) == 0);
+    for (const double until = now_s() + 60; now_s() < until && done < 1; pause_ms(20))
+        CHECK(job_status(s.port, id, st, sizeof st, &done) == 0);
+    size_t n;
+    int cells;
+    const int running = keys_without_expiry(&n, &cells);
+    printf("  %zu keys while a job runs (%d cells:<id>), %d without an expiry\n", n, cells, running);
+    CHECK(done >= 1 && n > 0 && cells > 0 && running == 0);
+    CHECK(delete_job(s.port, id) == 200);
+    CHECK(server_terminate(&s) == 0);
+    const int after = keys_without_expiry(&n, &cells);
+    printf("  %zu keys after the jobs (%d cells:<id>), %d without an expiry\n", n, cells, after);
+    CHECK(n > 0 && cells > 0 && after == 0);
 }
 
 /* A stored cell changed in Redis (to -1, which no metric is) fails the job
  * with the reason, for its status and its result; before, the result
  * carried the -1 as if computed. */
-static void test_tampered_cell(const char *id)
+static void test_tampered_cell(void)
 {
     test_server s;
     CHECK(spawn_with(&s, redis_arg, NULL) == 0);
+    char id[64], st[32];
+    CHECK(submit(s.port, TINY, id, sizeof id) == 0);
+    wait_ended(s.port, id, st, sizeof st, 60);
+    CHECK(strcmp(st, "done") == 0);
     char key[96], cmd[256], reply[64];
     snprintf(key, sizeof key, "mecanum:cells:%s", id);
     const double bad = -1.0;
@@ -204,18 +251,18 @@ static void test_tampered_cell(const char *id)
 /* After Redis restarts, the first job request of a replica is answered
  * (its idle connections were closed by the old Redis: replaced at once),
  * not 503 queue_unavailable while redis_up still reads 1. */
-static void test_reconnect_at_once(const char *id)
+static void test_reconnect_at_once(void)
 {
     test_server s;
     CHECK(spawn_with(&s, redis_arg, NULL) == 0);
-    char st[32], nid[64];
+    char st[32], id[64];
     long done;
-    CHECK(job_status(s.port, id, st, sizeof st, &done) == 0); /* the http connection is up */
-    CHECK(submit(s.port, TINY, nid, sizeof nid) == 0);        /* and the workers' */
-    wait_ended(s.port, nid, st, sizeof st, 60);
+    CHECK(submit(s.port, TINY, id, sizeof id) == 0); /* the workers' connection is up */
+    wait_ended(s.port, id, st, sizeof st, 60);       /* and the http one */
+    CHECK(job_status(s.port, id, st, sizeof st, &done) == 0 && strcmp(st, "done") == 0);
     redis_stop();
     CHECK(redis_start() == 0);
-    CHECK(metric_up_http(s.port) == 1);
+    CHECK(http_metric(s.port, "mecanum_redis_up{conn=\"requests\"}") == 1); /* not noticed yet */
     char path[96];
     snprintf(path, sizeof path, "/api/v1/jobs/%s", id);
     http_reply r;
@@ -297,7 +344,7 @@ static int submission_under_way(submission *b, pthread_t *t)
         return 1;
     pthread_join(*t, NULL);
     if (b->status == 202)
-        delete_job(b->port, b->id);
+        delete_from(b->src, b->port, b->id);
     return 0;
 }
 
@@ -444,7 +491,7 @@ static void test_healthz_during_submission(const char *id)
         CHECK(b.status == 202);
         if (b.took_s > slowest_submit)
             slowest_submit = b.took_s;
-        CHECK(delete_job(s.port, b.id) == 200);
+        CHECK(delete_from(b.src, s.port, b.id) == 200);
     }
     atomic_store(&stop, 1);
     pthread_join(ts, NULL);
@@ -584,12 +631,12 @@ int main(int argc, char **argv)
     RUN("auth", test_auth());
     test_per_client_eviction(victims);
     RUN("expires", test_every_key_expires());
-    RUN("reconnect", test_reconnect_at_once(victims[0]));
-    RUN("tampered", test_tampered_cell(victims[1]));
+    RUN("reconnect", test_reconnect_at_once());
+    RUN("tampered", test_tampered_cell());
     RUN("delete", test_delete_rights());
     RUN("paused", test_paused_mid_submission());
     RUN("killed", test_killed_mid_submission());
-    RUN("healthz", test_healthz_during_submission(victims[2]));
+    RUN("healthz", test_healthz_during_submission(victims[0]));
     RUN("rolling", test_rolling_restart());
     redis_harness_done();
     curl_global_cleanup();
