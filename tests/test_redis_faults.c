@@ -540,10 +540,15 @@ static void test_rolling_restart(void)
     CHECK(submit(rep[0].port, BIG, id, sizeof id) == 0);
     const double t0 = now_s();
     long handed = 0, left = 0;
+    int during = 0; /* stops while the job was unfinished (a fast machine may finish it first) */
     for (int round = 0; round < 6; round++) {
         test_server *r = &rep[round % 3];
         CHECK(http_metric_await_at_least(r->port, "mecanum_redis_points_computed_total", 1, 60) >= 1);
         const pid_t pid = r->pid;
+        long done_now = 0;
+        char now_st[32] = "";
+        if (job_status(r->port, id, now_st, sizeof now_st, &done_now) == 0 && strcmp(now_st, "done") != 0)
+            during++;
         CHECK(server_terminate(r) == 0);
         const long held = pending_of(id, pid);
         left += held > 0 ? held : 0;
@@ -553,8 +558,9 @@ static void test_rolling_restart(void)
     wait_ended(rep[1].port, id, st, sizeof st, 600);
     long done = 0;
     CHECK(job_status(rep[2].port, id, st, sizeof st, &done) == 0);
-    printf("  6 graceful restarts during a 10000-point job: %s after %.1f s, %ld points done, "
-           "%ld left pending by a stopped replica\n", st, now_s() - t0, done, left);
+    printf("  6 graceful restarts (%d of them while the job ran) during a 10000-point job: %s after %.1f s, "
+           "%ld points done, %ld left pending by a stopped replica\n", during, st, now_s() - t0, done, left);
+    CHECK(during >= 1);
     CHECK(strcmp(st, "done") == 0 && done == 10000);
     char *res = result_of(rep[0].port, id);
     CHECK(res != NULL); /* every cell checked on the way */
