@@ -50,7 +50,7 @@ function showDerived() {
   const ok = [R, kt, ke].every((x) => Number.isFinite(x) && x > 0) && v.gear_ratio > 0;
   $('motor-derived').textContent = ok
     ? `So R = ${R.toPrecision(3)} Ω, k_t = ${kt.toPrecision(4)} N m/A, k_e = ${ke.toPrecision(4)} V s/rad: at ${v.nominal_voltage} V ` +
-      `a wheel turns at most ${(v.nominal_voltage / (ke * v.gear_ratio)).toPrecision(3)} rad/s, and a stalled wheel ` +
+      `an unloaded wheel turns at ${(v.nominal_voltage / (ke * v.gear_ratio)).toPrecision(3)} rad/s, and a stalled wheel ` +
       `gets ${(v.efficiency * v.gear_ratio * v.stall_torque).toPrecision(3)} N m.` : '';
 }
 
@@ -347,6 +347,19 @@ export function slipMarkers(result) {
       font: { size: 11, color: '#b00020' } } }];
 }
 
+// The times at which the exact run's grip need max_i mu_required_i, above
+// mu from the onset on, is back at or below mu: [t] per fall, sample times.
+function gripFalls(result, mu) {
+  const s = result.runs.exact.series, out = [];
+  let over = false;
+  s.t.forEach((t, k) => {
+    const need = Math.max(...[1, 2, 3, 4].map((i) => s[`mu_required${i}`][k]));
+    if (need > mu) over = true;
+    else if (over) { out.push(t); over = false; }
+  });
+  return out;
+}
+
 // The sentence under the plots that says what the grip check found.
 export function showSlipNote(result, req) {
   const note = $('slip-note');
@@ -359,76 +372,13 @@ export function showSlipNote(result, req) {
   } else if (t === null) {
     note.textContent = `Grip check: no wheel needs more than the tyres' μ = ${mu} in this run, so rolling without slip is plausible throughout.`;
   } else {
+    const falls = gripFalls(result, mu);
+    const after = falls.length
+      ? `It needs less again from about t = ${+falls[0].toPrecision(3)} s, but the real robot has skidded by then: rolling without slip, ` +
+        `the assumption of all three models, has failed, so what the plots show from ${+t.toPrecision(4)} s on is not physical.`
+      : 'Rolling without slip, the assumption of all three models, fails from that time on, so what the plots show after it is not physical.';
     note.textContent = `At t = ${+t.toPrecision(4)} s (the red dashed line) a wheel of the exact robot first needs more grip than ` +
-      `the tyres give (μ_required above μ = ${mu}): the real robot would skid there. Rolling without slip, the assumption ` +
-      'of all three models, fails from that time on, so what the plots show after it is not physical.';
-  }
-}
-
-// ---------- what to look for, with motors ----------
-
-// The notes under the first plots state what the paper proves for given
-// torques.  With motors what still holds depends on the drive.  The motor
-// law M = a V - b w is linear, the heading sees only M1 - M2 + M3 - M4 and
-// w1 - w2 + w3 - w4 (the heading rate, in every model), and the
-// non-holonomic wheels differ from the exact ones only along (1, 1, -1, -1),
-// which moves no body.  So with the same voltages (45)'s equal headings and
-// the non-holonomic body on the exact path still hold; the PI controllers
-// are linear too, so under a command they hold while no wheel's voltage is
-// clamped at the battery, and can fail once one is (the slip preset's
-// headings part by 0.63 rad).
-const SAME = 'the motor law M = a·V − b·w is linear and the heading sees only M1 − M2 + M3 − M4 and w1 − w2 + w3 − w4, ' +
-  'which is the heading rate in every model';
-const DRIVE_NOTES = {
-  voltage: {
-    'plot-path-note': 'The same voltages drive all three models. The non-holonomic variant still follows the exact path: ' +
-      'its wheels differ from the exact ones only along (1, 1, −1, −1), which moves no body, and the motor law is linear. ' +
-      'The approximate body can part from it.',
-    'plot-xy-note': 'The centre of mass in the plane, from (15). (79) and (88) are conditions on the torques; with motors ' +
-      'the torques follow from the voltages and each model\'s own wheel speeds, so the run shows whether the approximate ' +
-      'lines lie on the exact ones. The non-holonomic lines do.',
-    'plot-psi-note': `Same voltages, same heading: ${SAME}, so (45) still closes on itself and the lines lie on top of each other.`,
-    'plot-divergence-note': 'Driven by the same voltages, the heading gap and the non-holonomic body\'s distance stay zero ' +
-      'to solver accuracy; what remains is the approximate body\'s distance.',
-  },
-  command: {
-    'plot-path-note': 'The same command drives all three models. While no wheel\'s voltage sits at ± the battery voltage ' +
-      'the controllers are linear, and the non-holonomic variant follows the exact path as for given torques. Where one ' +
-      'saturates (a flat stretch on the voltage plot) the clamp acts on each wheel alone, and it can leave the exact path.',
-    'plot-xy-note': 'The centre of mass in the plane, from (15). (79) and (88) are conditions on the torques; here the ' +
-      'torques come from the controllers, so the run shows where the models agree: the non-holonomic lines lie on the ' +
-      'exact ones until a controller saturates.',
-    'plot-psi-note': `While no controller saturates the headings agree: ${SAME}, and the PI controllers are linear too. ` +
-      'Once a wheel\'s voltage is clamped at ± the battery voltage the models\' headings can part.',
-    'plot-divergence-note': 'The heading gap and the non-holonomic body\'s distance stay zero to solver accuracy until a ' +
-      'wheel\'s voltage reaches the battery limit; after that both can grow.',
-  },
-};
-const torqueNotes = {};
-
-// The drive a response was run with: 'command', 'voltage', or null (torques).
-function driveModeOf(result) {
-  const first = Object.values(result.runs)[0];
-  if (!first || !('V1' in first.series)) return null;
-  return 'w_ref1' in first.series ? 'command' : 'voltage';
-}
-
-// Puts the notes for the run's drive in place, and the paper's own back for torques.
-export function showDriveNotes(result) {
-  const mode = driveModeOf(result);
-  for (const id of Object.keys(DRIVE_NOTES.voltage)) {
-    const el = $(id);
-    if (!el) continue;
-    if (!(id in torqueNotes)) torqueNotes[id] = el.innerHTML;
-    if (mode) {
-      el.replaceChildren();
-      const b = document.createElement('strong');
-      b.textContent = 'What to look for: ';
-      el.append(b, DRIVE_NOTES[mode][id]);
-    } else {
-      el.innerHTML = torqueNotes[id]; // the page's own markup, never server data
-    }
-    el.dataset.drive = mode || '';
+      `the tyres give (μ_required above μ = ${mu}): the real robot would skid there. ${after}`;
   }
 }
 

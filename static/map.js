@@ -385,8 +385,18 @@ function cellRange(v) {
 const sameInputs = (base) => (!base.drive ? '' : base.drive.command
   ? ' for the same commanded velocity, while no wheel\'s voltage is at the battery limit'
   : ' for the same voltages (the motor law is linear)');
-const saturationCaveat = (base) => (base.drive && base.drive.command
-  ? '; non-zero cells mean a speed controller saturated at ± the battery voltage' : '');
+
+// What the map shows of a gap the paper has zero (fact): every cell zero
+// to solver accuracy, or how many are not, and what can make them so.
+function expectZero(res, fact) {
+  const cells = res.grid.flatMap((row, i) => row.map((v, j) => [i, j])).filter(([i, j]) => Number.isFinite(res.grid[i][j]));
+  const n = cells.filter(([i, j]) => !isZeroCell(res, i, j)).length;
+  if (!n) return `${fact}: every cell of this map is zero to solver accuracy.`;
+  const why = res.base.drive && res.base.drive.command
+    ? ': the only non-linear part of the drive, a speed controller clamped at ± the battery voltage, is what can part them'
+    : ': more than the solver\'s error, so check the solver settings';
+  return `${fact}, but ${n} of ${cells.length} cells are above their error bars${why}.`;
+}
 
 function coincidenceTraces(res) {
   const { base, form, axes } = res;
@@ -397,11 +407,11 @@ function coincidenceTraces(res) {
   });
   const atRest = !base.initial || ['v_xi', 'v_eta', 'omega'].every((k) => !base.initial[k]);
   if (form.metric === 'max_heading') {
-    notes.push(`The heading ψ(t) is the same in every model (45)${sameInputs(base)}: this map is zero to solver tolerance everywhere${saturationCaveat(base)}.`);
+    notes.push(expectZero(res, `The heading ψ(t) is the same in every model (45)${sameInputs(base)}`));
     return { traces, notes };
   }
   if (form.model === 'approximate_nonholonomic' && form.metric !== 'final_wheel_speed') {
-    notes.push(`The non-holonomic variant keeps the exact body path${base.drive ? '' : ' for any torques'} (55)–(58)${sameInputs(base)}: expect zero to solver tolerance${saturationCaveat(base)}.`);
+    notes.push(expectZero(res, `The non-holonomic variant keeps the exact body path${base.drive ? '' : ' for any torques'} (55)–(58)${sameInputs(base)}`));
     return { traces, notes };
   }
   if (!base.torques || base.torques.type !== 'constant' || !atRest) {

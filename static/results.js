@@ -8,7 +8,8 @@ import { maxAbs, noiseFloor, displacement, resolved } from './accuracy.js';
 import { gapBound } from './run_errors.js';
 import { baseLayout, plotConfig, line } from './plot_config.js';
 import { exportName } from './provenance.js';
-import { showDrivePlots, commandedPathTrace, slipMarkers, showSlipNote, showDriveNotes } from './drive.js';
+import { showDrivePlots, commandedPathTrace, slipMarkers, showSlipNote } from './drive.js';
+import { showRunNotes } from './run_notes.js';
 import { setFrame } from './animation.js';
 
 // A line of unresolved values is flat and says so in its name; when every
@@ -180,7 +181,7 @@ export function showResults(result) {
   showDrivePlots(result, plotConfigFor); // voltages, currents, energy terms, tracking, grip (drive.js)
   app.markers = slipMarkers(result); // kept on every time plot by moveCursors
   showSlipNote(result, app.shownRequest);
-  showDriveNotes(result); // the paper's facts for given torques do not carry over to motors
+  app.noteFacts = showRunNotes(result, app.shownRequest, gap, motion.still); // each note from this run (run_notes.js)
   oneTabStopPerPlot();
   showDivergenceSummary(result, gap);
   const n = runs[names[0]].series.t.length;

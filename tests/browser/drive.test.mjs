@@ -158,7 +158,7 @@ test('an edited motor constant reaches the run: the wheels settle at V / (k_e G)
   // independent of the page's code: R = V/I_s, k_e = (V - R I_f) / omega_f
   const [V, Ts, Is, If, wf, G] = [12, 2.425, 133, 2.7, 556.06, 5];
   const Rm = V / Is, kt = Ts / Is, ke = (V - Rm * If) / wf, wss = V / (ke * G);
-  assert.match(await page.textContent('#motor-derived'), new RegExp(`turns at most ${wss.toPrecision(3)} rad/s`));
+  assert.match(await page.textContent('#motor-derived'), new RegExp(`an unloaded wheel turns at ${wss.toPrecision(3)} rad/s`));
   await run(page);
   await waitDone(page);
   const { request, response } = await state(page);
@@ -452,8 +452,8 @@ test('with motors the notes say what still holds, and it does on the numbers', a
   assert.ok(Math.max(...nh.map((g) => g.psi), ...ap.map((g) => g.psi)) < 1e-9, 'same voltages: the headings agree');
   assert.ok(Math.max(...nh.map((g) => g.r)) < 1e-9, 'same voltages: the non-holonomic body is on the exact path');
   assert.match(await note('plot-psi-note'), /^What to look for: Same voltages, same heading.*lie on top of each other/);
-  assert.match(await note('plot-path-note'), /non-holonomic variant still follows the exact path/);
-  assert.match(await note('plot-divergence-note'), /heading gap and the non-holonomic body's distance stay zero/);
+  assert.match(await note('plot-path-note'), /non-holonomic variant lies on the exact path to solver accuracy: its wheels differ/);
+  assert.match(await note('plot-divergence-note'), /non-holonomic model's distance is zero to solver accuracy, its heading gap zero to solver accuracy/);
   await loadPreset(page, 'motor-slip'); // forward under a commanded velocity, then a turn
   ({ response } = await state(page));
   const battery = (await state(page)).request.drive.command.battery_voltage;
@@ -462,10 +462,12 @@ test('with motors the notes say what still holds, and it does on the numbers', a
   const clamped = Object.values(response.runs).some((run) => [1, 2, 3, 4].some((i) =>
     run.series[`V${i}`].slice(0, part + 1).some((v) => Math.abs(Math.abs(v) - battery) < 1e-9)));
   assert.ok(clamped, 'a controller saturated at the battery voltage before the headings parted');
+  // the notes give the gaps (notes24.test.mjs checks every number) and the heading note the saturation
+  assert.match(await note('plot-psi-note'), /^What to look for: The headings part .*battery voltage between t = /);
   for (const id of ['plot-path-note', 'plot-psi-note', 'plot-divergence-note']) {
     const text = await note(id);
-    assert.match(text, /^What to look for: .*battery/, `${id} names the saturation: ${text}`);
-    assert.doesNotMatch(text, /lie on top of each other|for any torques/, `${id}: ${text}`);
+    assert.match(text, /non-holonomic/, `${id} names the non-holonomic gap: ${text}`);
+    assert.doesNotMatch(text, /lie on top of each other|for any torques|lies on the exact path/, `${id}: ${text}`);
   }
   await loadPreset(page, 'figure4');
   assert.equal(await note('plot-psi-note'), torquePsi, 'the paper\'s note is back for a torque run');

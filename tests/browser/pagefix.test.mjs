@@ -27,6 +27,16 @@ async function smallDriveMap(page, kind, metric, model) {
   return page.textContent('#map-note');
 }
 
+// A map of a gap the paper has zero says "every cell ... zero" only when
+// no cell exceeds 3x its error bar (the map's documented rule), and
+// otherwise how many do: counted here from the reply's grid and error.
+async function zeroClaimFits(page, note) {
+  const r = await page.evaluate(() => window.mecanumApp.map.result);
+  const v = r.grid.flat(), e = r.error.flat(), n = v.filter((x, k) => x > 3 * e[k]).length;
+  if (n) assert.match(note, new RegExp(`but ${n} of ${v.length} cells are above their error bars`), note);
+  else assert.match(note, /every cell of this map is zero to solver accuracy/, note);
+}
+
 test('with motors the map\'s notes say when the given-torque facts (45), (55)-(58) hold', async () => {
   const { page, context, problems } = await openPage();
   await waitDone(page);
@@ -34,6 +44,7 @@ test('with motors the map\'s notes say when the given-torque facts (45), (55)-(5
   let note = await smallDriveMap(page, 'voltage', 'max_heading', 'approximate');
   assert.match(note, /heading ψ\(t\) is the same in every model \(45\) for the same voltages \(the motor law is linear\)/);
   assert.doesNotMatch(note, /battery/);
+  await zeroClaimFits(page, note);
   note = await smallDriveMap(page, 'voltage', 'final_position', 'approximate_nonholonomic');
   assert.match(note, /non-holonomic variant keeps the exact body path \(55\)–\(58\) for the same voltages \(the motor law is linear\)/);
   assert.doesNotMatch(note, /for any torques/);
@@ -41,10 +52,11 @@ test('with motors the map\'s notes say when the given-torque facts (45), (55)-(5
   await page.click('#tab-compare');
   note = await smallDriveMap(page, 'command', 'max_heading', 'approximate');
   assert.match(note, /while no wheel's voltage is at the battery limit/);
-  assert.match(note, /non-zero cells mean a speed controller saturated/);
+  await zeroClaimFits(page, note);
   await page.click('#tab-compare');
   note = await smallDriveMap(page, 'command', 'max_position', 'approximate_nonholonomic');
   assert.match(note, /exact body path \(55\)–\(58\) for the same commanded velocity, while no wheel's voltage is at the battery limit/);
+  await zeroClaimFits(page, note);
   assert.deepEqual(problems, []);
   await context.close();
 });
