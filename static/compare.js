@@ -9,7 +9,7 @@ import { compactRequest, toJSON, encodeScenario } from './scenario.js';
 import { post, errorOf, endpointFor } from './api.js';
 import { clearFieldErrors, showFieldError } from './field_errors.js';
 import { humanField, humanMessage } from './field_names.js';
-import { setStatus } from './status.js';
+import { setStatus, connectionLost } from './status.js';
 import { showResults } from './results.js';
 import { runErrors } from './run_errors.js';
 import { showPrintScenario } from './print.js';
@@ -89,7 +89,8 @@ export async function runScenario() {
     const first = Object.values(result.runs)[0];
     setStatus(`Done: ${n} model${n > 1 ? 's' : ''}, ${first.series.t.length} samples over ${req.t_end} s.`);
   } catch (err) {
-    setStatus(`Could not reach the server: ${err.message}`, 'error');
+    if (err instanceof TypeError) connectionLost(runScenario); // no answer at all (fetch's own failure)
+    else setStatus(`Could not show the run: ${err.message}`, 'error');
     markStale('These plots show the previous run: the server could not be reached.');
   } finally {
     $('run').disabled = false;

@@ -330,6 +330,20 @@ export function commandedPathTrace(runs) {
 
 // ---------- no-slip check ----------
 
+// Where the exact robot is at the slip onset, on the trajectory (a red
+// cross, interpolated between the samples around it); none without slip.
+export function slipPathTrace(result) {
+  const t = slipOnset(result);
+  if (t === null) return [];
+  const s = result.runs.exact.series;
+  const k = Math.max(1, s.t.findIndex((v) => v >= t));
+  const f = s.t[k] === s.t[k - 1] ? 0 : Math.max(0, Math.min(1, (t - s.t[k - 1]) / (s.t[k] - s.t[k - 1])));
+  const at = (a) => a[k - 1] + f * (a[k] - a[k - 1]);
+  return [{ type: 'scatter', mode: 'markers+text', name: `slip onset, t = ${+t.toPrecision(4)} s (exact)`, x: [at(s.x)], y: [at(s.y)],
+    text: ['slip'], textposition: 'top right', textfont: { color: '#b00020' },
+    marker: { symbol: 'x-thin-open', size: 16, color: '#b00020', line: { width: 3, color: '#b00020' } } }];
+}
+
 // The exact run's slip onset (s), or null.
 export function slipOnset(result) {
   const e = result.runs.exact;
@@ -337,11 +351,15 @@ export function slipOnset(result) {
   return typeof t === 'number' ? t : null;
 }
 
-// The slip marker for every time plot (kept by the cursor moves: time_plots.js).
+// The slip marker for every time plot (kept by the cursor moves: time_plots.js):
+// a dashed line at the onset and a band after it, 1 % of the run wide, so
+// that an onset at t = 0 (on the axis line) shows too.
 export function slipMarkers(result) {
   const t = slipOnset(result);
   if (t === null) return [];
-  return [{ type: 'line', xref: 'x', yref: 'paper', x0: t, x1: t, y0: 0, y1: 1, name: 'slip onset',
+  const s = result.runs.exact.series, w = 0.01 * (s.t[s.t.length - 1] - s.t[0]);
+  return [{ type: 'rect', xref: 'x', yref: 'paper', x0: t, x1: t + w, y0: 0, y1: 1, name: 'slip onset band', layer: 'below',
+    fillcolor: 'rgba(176, 0, 32, 0.25)', line: { width: 0 } }, { type: 'line', xref: 'x', yref: 'paper', x0: t, x1: t, y0: 0, y1: 1, name: 'slip onset',
     line: { color: '#b00020', width: 2, dash: 'dash' },
     label: { text: ` slip from ${+t.toPrecision(4)} s`, textangle: 0, textposition: 'end', xanchor: 'left', yanchor: 'top',
       font: { size: 11, color: '#b00020' } } }];

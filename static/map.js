@@ -250,7 +250,9 @@ async function sweepChunks(plan, base, form, ctl) {
   try {
     await Promise.all(Array.from({ length: Math.min(form.parallel, chunks.length) }, lane));
   } catch (e) {
-    if (e.name !== 'AbortError') out.failure = { message: `Could not reach the server: ${e.message}` };
+    if (e.name !== 'AbortError') out.failure = e instanceof TypeError // fetch's own failure: no answer at all
+      ? { lost: true, message: 'the connection to the server was lost (no answer arrived). Check that the server is still running and that this computer is online, then press Run map again' }
+      : { message: e.message };
   }
   return out;
 }
@@ -270,7 +272,7 @@ function showMapFailure(failure) {
   const field = failure.field || '';
   if (field && !field.startsWith('parameters')) showFieldError(field, failure.message);
   else if (field) showFieldError(field, failure.message);
-  mapStatus(`The server refused the map: ${failure.message}`, 'error');
+  mapStatus(failure.lost ? `The map stopped: ${failure.message}.` : `The server refused the map: ${failure.message}`, 'error');
 }
 
 async function runMap() {
@@ -686,8 +688,14 @@ function initMapKeyboard() {
 function markCell(res) {
   const [i, j] = mapState.cell;
   const x = res.axes[0][i], y = res.axes.length > 1 ? res.axes[1][j] : lineY(res, i, $('map-log').checked);
-  Plotly.relayout('plot-map', { shapes: [{ type: 'rect', xref: 'x', yref: 'y', x0: x, x1: x, y0: y, y1: y,
-    line: { color: '#ffb300', width: 12 } }] });
+  // a frame round the cell (a dark and a light ring: seen on every colour), or a ring round the line's point
+  const half = (ax, k) => Math.abs((ax[Math.min(k + 1, ax.length - 1)] - ax[Math.max(k - 1, 0)]) / (ax.length > 1 ? 2 * (Math.min(k + 1, ax.length - 1) - Math.max(k - 1, 0)) : 1)) || 0.5;
+  const ring = (color, width, grow) => (res.axes.length > 1
+    ? { type: 'rect', xref: 'x', yref: 'y', name: 'selected cell', x0: x - half(res.axes[0], i), x1: x + half(res.axes[0], i),
+      y0: y - half(res.axes[1], j), y1: y + half(res.axes[1], j), line: { color, width } }
+    : { type: 'circle', xref: 'x', yref: 'y', name: 'selected cell', xsizemode: 'pixel', ysizemode: 'pixel', xanchor: x, yanchor: y,
+      x0: -9 - grow, x1: 9 + grow, y0: -9 - grow, y1: 9 + grow, line: { color, width } });
+  Plotly.relayout('plot-map', { shapes: [ring('#000', 5, 0), ring('#fff', 2, 0)] });
   const value = cellText(res, i, res.axes.length > 1 ? j : 0);
   mapStatus(`Cell x = ${+x.toPrecision(6)}${res.axes.length > 1 ? `, y = ${+y.toPrecision(6)}` : ''}: ${value}. Enter opens it.`);
 }

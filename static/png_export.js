@@ -17,7 +17,7 @@ export const PNG_TITLE = 'Download plot as a PNG';
 const FONT_PX = 12;      // caption text, in CSS pixels (times the export scale)
 const LINE = 1.45;       // line height, in font sizes
 const PAD_PX = 8;        // around the caption
-const MAX_LINES = 10;    // a long request is cut, not drawn over a page
+const MAX_LINES = 12;    // a long request is cut, not drawn over a page
 
 // The "# key: value" lines of a CSV header, without the marks; the full
 // request line is left out (the lines before it say the scenario).  The

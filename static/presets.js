@@ -27,6 +27,18 @@ export function showClaims(claims) {
   }
 }
 
+// On a narrow screen the results are far below the presets: a tap says it
+// runs right there, and brings the first result into view when it is done.
+const narrow = () => window.matchMedia('(max-width: 800px)').matches;
+
+async function tapPreset(p, button) {
+  const line = $('preset-progress');
+  line.textContent = narrow() ? `Running “${p.title}”… the results appear below.` : '';
+  await selectPreset(p, button);
+  line.textContent = '';
+  if (narrow() && app.shownPresetId === p.id) $('robot-view').closest('figure').scrollIntoView({ block: 'start' });
+}
+
 export function selectPreset(p, button) {
   app.presetId = p.id;
   document.querySelectorAll('#presets button').forEach((b) => b.setAttribute('aria-pressed', String(b === button)));
@@ -50,7 +62,7 @@ export async function loadPresets() {
   for (const p of app.presets) {
     const b = document.createElement('button');
     b.type = 'button'; b.textContent = p.title; b.dataset.preset = p.id; b.setAttribute('aria-pressed', 'false');
-    b.addEventListener('click', () => selectPreset(p, b));
+    b.addEventListener('click', () => tapPreset(p, b));
     $('presets').appendChild(b);
   }
 }

@@ -5,6 +5,7 @@ import { app } from './state.js';
 import { ROBOT } from './models.js';
 import { describeDrive } from './drive.js';
 import { timePlots } from './time_plots.js';
+import { initialText } from './provenance.js';
 
 // The scenario as text, for the printed page (the form is not printed).
 export function showPrintScenario(req, result) {
@@ -14,7 +15,7 @@ export function showPrintScenario(req, result) {
   const rows = [
     ['Scenario', preset ? preset.title : 'own scenario'], ['Models', req.models.join(', ')],
     ...describeDrive(req), ['Robot', ROBOT.map(([k, unit]) => `${k} = ${robot[k]} ${unit}`).join(', ')],
-    ['Time', `0 to ${req.t_end} s, ${Object.values(result.runs)[0].series.t.length} samples`],
+    ['Initial state', initialText(req)], ['Time', `0 to ${req.t_end} s, ${Object.values(result.runs)[0].series.t.length} samples`],
     ['Solver', `${stats.method}, rtol ${stats.rtol}, atol ${stats.atol}`], ['Link', location.href],
   ];
   const box = $('print-scenario');

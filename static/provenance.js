@@ -1,6 +1,7 @@
 // mecanum-sim explorer: what an export says about itself: its file name,
 // the API's version, and the "# " header of a CSV (also a PNG's caption).
 import { app } from './state.js';
+import { INITIAL } from './models.js';
 
 // What an exported file is, in its name: preset (or "scenario"), models, t_end.
 export function exportName(ext) {
@@ -21,12 +22,16 @@ export async function apiVersion() {
   return app.version;
 }
 
+// The initial state, every coordinate (a request may leave them out: zero).
+export const initialText = (r) => INITIAL.map(([k, unit]) => `${k} = ${(r.initial && r.initial[k]) || 0} ${unit}`).join(', ');
+
 // "# " lines before the CSV: the scenario as JSON, so the file says what it is.
 export async function csvHeader() {
   const r = app.shownRequest, first = Object.values(app.response.runs)[0];
   return [`# ${await apiVersion()}, ${new Date().toISOString()}, ${location.origin}`,
     `# models: ${r.models.join(', ')} (model column; reference ${app.response.reference})`,
-    `# robot: ${JSON.stringify(first.robot)}`,
+    `# robot: ${JSON.stringify(first.robot)}`, `# initial: ${initialText(r)}`,
+    `# time: 0 to ${r.t_end} s, ${first.series.t.length} samples`,
     ...['torques', 'drive', 'friction'].filter((k) => r[k]).map((k) => `# ${k}: ${JSON.stringify(r[k])}`),
     `# solver: ${JSON.stringify(first.stats && { method: first.stats.method, rtol: first.stats.rtol, atol: first.stats.atol })}`,
     `# request: ${JSON.stringify(r)}`, ''].join('\n');

@@ -8,9 +8,10 @@ import { maxAbs, noiseFloor, displacement, resolved } from './accuracy.js';
 import { gapBound } from './run_errors.js';
 import { baseLayout, plotConfig, line } from './plot_config.js';
 import { exportName } from './provenance.js';
-import { showDrivePlots, commandedPathTrace, slipMarkers, showSlipNote } from './drive.js';
+import { showDrivePlots, drivePlotIds, commandedPathTrace, slipMarkers, slipPathTrace, showSlipNote } from './drive.js';
 import { showRunNotes } from './run_notes.js';
 import { setFrame } from './animation.js';
+import { describePlot } from './plot_aria.js';
 
 // A line of unresolved values is flat and says so in its name; when every
 // line on an axis is, the axis is fixed at +-floor and its title says so.
@@ -176,9 +177,11 @@ export function showResults(result) {
   const motion = motionOf(runs, names);
   const { traces: divergence, gap } = divergenceTraces(result, motion);
   const tr = { ...bodyTraces(runs, names, motion), ...wheelTraces(runs, names), divergence };
+  tr.path.push(...slipPathTrace(result)); // where the exact robot first needs more grip (drive.js)
   const layouts = resultLayouts(result, names, motion, tr);
   for (const p of RESULT_PLOTS) Plotly.react(`plot-${p}`, tr[p], layouts[p], plotConfigFor(`plot-${p}`));
   showDrivePlots(result, plotConfigFor); // voltages, currents, energy terms, tracking, grip (drive.js)
+  for (const id of [...RESULT_PLOTS.map((p) => `plot-${p}`), ...drivePlotIds()]) describePlot(id, id === 'plot-path');
   app.markers = slipMarkers(result); // kept on every time plot by moveCursors
   showSlipNote(result, app.shownRequest);
   app.noteFacts = showRunNotes(result, app.shownRequest, gap, motion.still); // each note from this run (run_notes.js)

@@ -319,7 +319,7 @@ test('a motor preset\'s PNG caption keeps its solver and grip lines, the drive\'
       assert.ok(at(key) >= 0, `${id}: ${key} drawn: ${lines.join(' | ')}`);
     assert.ok(at('solver:') < at('drive:') && at('friction:') < at('drive:'), `${id}: short lines before the drive's JSON`);
     assert.ok(lines[at('solver:')].includes('"method"'), `${id}: the solver line whole: ${lines[at('solver:')]}`);
-    assert.ok(lines.length <= 10, `${id}: ${lines.length} lines at most the limit`);
+    assert.ok(lines.length <= 12, `${id}: ${lines.length} lines at most the limit (png_export.js MAX_LINES)`);
   }
   assert.deepEqual(problems, []);
   await context.close();
