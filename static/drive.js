@@ -48,10 +48,46 @@ function showDerived() {
   const R = v.nominal_voltage / v.stall_current, kt = v.stall_torque / v.stall_current;
   const ke = (v.nominal_voltage - R * v.free_current) / v.free_speed;
   const ok = [R, kt, ke].every((x) => Number.isFinite(x) && x > 0) && v.gear_ratio > 0;
+  showProposal(v);
   $('motor-derived').textContent = ok
     ? `So R = ${R.toPrecision(3)} Ω, k_t = ${kt.toPrecision(4)} N m/A, k_e = ${ke.toPrecision(4)} V s/rad: at ${v.nominal_voltage} V ` +
       `an unloaded wheel turns at ${(v.nominal_voltage / (ke * v.gear_ratio)).toPrecision(3)} rad/s, and a stalled wheel ` +
       `gets ${(v.efficiency * v.gear_ratio * v.stall_torque).toPrecision(3)} N m.` : '';
+}
+
+// A motor drive on a robot too light for it: at the nominal voltage a
+// stalled wheel pushes with F = efficiency G stall_torque / R, and the
+// roller axis, at 45 degrees to the wheel, turns that into a grip need of
+// sqrt(2) F / N, N = m g / 4 per wheel (tested: 0.997 at t = 0 for the
+// robot proposed below).  Above MU_TYRE no tyre holds: the robot skids at
+// the start (and the light robot makes the motors' damping stiff).  The
+// proposal keeps the frame and the wheels and makes the body heavy enough
+// (m0, and J0 in proportion) for a grip need of MU_TYRE.
+const MU_TYRE = 1;
+const G_EARTH = 9.81;
+function robotProposal(v) {
+  const r = Object.fromEntries(['m0', 'm1', 'R', 'J0'].map((k) => [k, Number(fieldEl(`robot.${k}`).value)]));
+  const m = r.m0 + 4 * r.m1, F = (v.efficiency * v.gear_ratio * v.stall_torque) / r.R;
+  const need = (Math.SQRT2 * F) / ((m * G_EARTH) / 4);
+  if (![m, F, need].every(Number.isFinite) || need <= MU_TYRE) return null;
+  const total = (4 * Math.SQRT2 * F) / (G_EARTH * MU_TYRE);
+  const step = 10 ** (Math.floor(Math.log10(total - 4 * r.m1)) - 2); // 3 digits, rounded up: the need stays <= MU_TYRE
+  const m0 = +(Math.ceil((total - 4 * r.m1) / step) * step).toPrecision(3);
+  return { need, F, m, total, m0, J0: +(r.J0 * (m0 / r.m0)).toPrecision(3) };
+}
+
+function showProposal(v) {
+  const box = $('motor-robot'), p = driveKind() === 'torques' ? null : robotProposal(v);
+  box.replaceChildren();
+  if (!p) return;
+  const b = document.createElement('button');
+  b.type = 'button'; b.id = 'motor-robot-apply'; b.textContent = `Use m0 = ${p.m0} kg, J0 = ${p.J0} kg m²`;
+  b.addEventListener('click', () => {
+    for (const k of ['m0', 'J0']) { fieldEl(`robot.${k}`).value = String(p[k]); fieldEl(`robot.${k}`).dispatchEvent(new Event('input', { bubbles: true })); }
+  });
+  box.append(`These motors are too strong for this ${+p.m.toPrecision(3)} kg robot: at ${v.nominal_voltage} V a stalled wheel ` +
+    `pushes with ${+p.F.toPrecision(3)} N, which asks the tyres for μ ≈ ${+p.need.toPrecision(2)} at the start (a rubber tyre gives ` +
+    `about ${MU_TYRE}): the robot would skid at once. A robot they can move: the same frame and wheels at ${+p.total.toPrecision(3)} kg, `, b, '.');
 }
 
 export function initDriveForm() {
@@ -67,7 +103,8 @@ export function initDriveForm() {
     watchProfileType(spec);
     renderProfile(spec, { type: 'constant', values: spec.example.constant.slice() });
   }
-  $('drive-kind').addEventListener('change', showKind);
+  $('drive-kind').addEventListener('change', () => { showKind(); showDerived(); });
+  $('robot-fields').addEventListener('input', showDerived);
   $('motor-fields').addEventListener('input', showDerived);
   showKind();
   showDerived();

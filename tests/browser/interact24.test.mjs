@@ -197,3 +197,39 @@ test('the keyboard\'s map cell has a visible frame', async () => {
   assert.deepEqual(problems, []);
   await context.close();
 });
+
+// The paper's 4.5 kg robot behind CIM motors: F = 10.71 x 2.425 N m / 0.05 m
+// = 519 N per stalled wheel, sqrt(2) F / (m g / 4) = 66 on the tyres.  The
+// page says so and proposes the mass for a grip need of 1; applied, the
+// exact run's own mu_required at t = 0 (the server's, from the ground
+// forces) is at most 1.
+test('a motor drive on the paper\'s robot proposes a robot the motors can move, and it can', async () => {
+  const { page, context, problems } = await openPage();
+  await waitDone(page);
+  await page.selectOption('#drive-kind', 'voltage');
+  const F = (1 * 10.71 * 2.425) / 0.05, m = 3.1 + 4 * 0.35, need = (Math.SQRT2 * F) / ((m * 9.81) / 4), total = (4 * Math.SQRT2 * F) / 9.81;
+  const text = await page.textContent('#motor-robot');
+  assert.match(text, new RegExp(`this ${m} kg robot: at 12 V a stalled wheel pushes with ${+F.toPrecision(3)} N, which asks the tyres for μ ≈ ${+need.toPrecision(2)} `), text);
+  assert.match(text, new RegExp(`the same frame and wheels at ${+total.toPrecision(3)} kg`), text);
+  for (const w of [390, 1280]) {
+    await page.setViewportSize({ width: w, height: 900 });
+    await page.locator('#motor-robot').scrollIntoViewIfNeeded();
+    await page.screenshot({ path: join(ARTIFACTS, `motor-robot-proposal-${w}.png`) });
+  }
+  await page.click('#motor-robot-apply');
+  const m0 = Number(await page.inputValue('[data-field="robot.m0"]'));
+  assert.ok(m0 >= total - 1.4 && m0 <= 1.01 * (total - 1.4), `m0 = ${m0} for ${total} kg in all`);
+  assert.equal(await page.textContent('#motor-robot'), '', 'no proposal for a robot the motors can move');
+  for (const i of [0, 1, 2, 3]) await page.fill(`[data-field="drive.voltage.values[${i}]"]`, '12');
+  await page.evaluate(() => { document.getElementById('friction-on').closest('details').open = true; });
+  await page.check('#friction-on');
+  await page.fill('#friction-mu', '1');
+  await clearStatus(page);
+  await page.click('#run');
+  await waitDone(page);
+  const s = await page.evaluate(() => window.mecanumApp.response.runs.exact.series);
+  const start = Math.max(...[1, 2, 3, 4].map((i) => s[`mu_required${i}`][0]));
+  assert.ok(start <= 1, `mu_required at t = 0: ${start}`);
+  assert.deepEqual(problems, []);
+  await context.close();
+});
