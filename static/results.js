@@ -184,7 +184,7 @@ export function showResults(result) {
   for (const id of [...RESULT_PLOTS.map((p) => `plot-${p}`), ...drivePlotIds()]) describePlot(id, id === 'plot-path');
   app.markers = slipMarkers(result); // kept on every time plot by moveCursors
   showSlipNote(result, app.shownRequest);
-  app.noteFacts = showRunNotes(result, app.shownRequest, gap, motion.still); // each note from this run (run_notes.js)
+  showRunNotes(result, app.shownRequest, gap, motion.still); // each note from this run (run_notes.js)
   oneTabStopPerPlot();
   showDivergenceSummary(result, gap);
   const n = runs[names[0]].series.t.length;

@@ -180,7 +180,7 @@ function setNote(id, sentences) {
   el.replaceChildren(b, sentences.filter(Boolean).join(' '));
 }
 
-// Writes the notes of the run shown (results.js), and keeps its facts for the tests.
+// Writes the notes of the run shown (results.js); returns the facts they state.
 export function showRunNotes(result, req, gap, still) {
   const f = runFacts(result, req, gap, still);
   setNote('plot-path-note', pathNote(f));
@@ -191,6 +191,5 @@ export function showRunNotes(result, req, gap, still) {
   const [h, p] = explainDrive(f);
   $('explain-drive-heading').textContent = h;
   $('explain-drive-path').textContent = p;
-  document.querySelectorAll('#results .look').forEach((el) => { el.dataset.drive = f.mode === 'torques' ? '' : f.mode; });
   return f;
 }
