@@ -29,7 +29,7 @@ test('a dropped connection says so in plain words and offers Retry, which runs',
   assert.ok(await page.isVisible('#retry'), 'a Retry button');
   for (const w of [390, 1280]) {
     await page.setViewportSize({ width: w, height: 800 });
-    await page.locator('#status').scrollIntoViewIfNeeded();
+    await page.locator('#retry').scrollIntoViewIfNeeded();
     await page.screenshot({ path: join(ARTIFACTS, `retry-${w}.png`) });
   }
   await page.unroute('**/api/v1/compare');
