@@ -56,7 +56,7 @@ typedef struct static_file {
     char last_modified[40]; /* IMF-fixdate */
 } static_file;
 
-#define STATIC_GZIP_CACHE_ENTRIES 64 /* the page has 33 compressible files (issue 24), room to grow */
+#define STATIC_GZIP_CACHE_ENTRIES 64 /* the page had 33 compressible files and more (issue 24): room to grow */
 #define STATIC_GZIP_CACHE_BYTES (32u << 20)
 
 /*
