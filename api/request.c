@@ -492,16 +492,47 @@ static int decode_command(dec *d, const cJSON *obj, sim_drive *drive)
         return missing(d, "drive.command.controller");
     if ((rc = decode_controller(d, pi, &drive->controller)))
         return rc;
+    drive->mode = SIM_DRIVE_COMMAND;
+    if (drive->has_battery)
+        return vb ? fail(d, "invalid_value", "drive.command.battery_voltage",
+                         "%s and drive.battery exclude each other: the battery sets the bus%s", "")
+                  : 0;
     if (!vb)
         return missing(d, "drive.command.battery_voltage");
-    drive->mode = SIM_DRIVE_COMMAND;
     return number_in(d, vb, "drive.command.battery_voltage", 0, 1, 1e4, &drive->battery_voltage);
+}
+
+/* drive.battery (battery.h): every field optional, WPILib's defaults. */
+static int decode_battery(dec *d, const cJSON *obj, sim_drive *drive)
+{
+    static const char *const keys[] = {"nominal_voltage", "resistance", "wiring_resistance", NULL};
+    int rc = section(d, obj, "drive.battery", keys);
+    battery_params *b = &drive->battery;
+    *b = (battery_params){BATTERY_DEFAULT_NOMINAL_VOLTAGE, BATTERY_DEFAULT_RESISTANCE, 0.0};
+    const struct {
+        const char *key, *field;
+        double lo, hi;
+        int lo_open;
+        double *dst;
+    } parts[] = {
+        {"nominal_voltage", "drive.battery.nominal_voltage", 0, 1e4, 1, &b->nominal_voltage},
+        {"resistance", "drive.battery.resistance", 0, 100, 0, &b->resistance},
+        {"wiring_resistance", "drive.battery.wiring_resistance", 0, 100, 0, &b->wiring_resistance},
+    };
+    for (size_t i = 0; !rc && i < sizeof parts / sizeof parts[0]; i++) {
+        const cJSON *it = member(obj, parts[i].key);
+        if (it)
+            rc = number_in(d, it, parts[i].field, parts[i].lo, parts[i].lo_open, parts[i].hi,
+                           parts[i].dst);
+    }
+    drive->has_battery = !rc;
+    return rc;
 }
 
 /* drive: a motor and exactly one of voltage and command. */
 static int decode_drive(dec *d, const cJSON *obj, sim_drive *drive)
 {
-    static const char *const keys[] = {"motor", "voltage", "command", NULL};
+    static const char *const keys[] = {"motor", "voltage", "command", "battery", NULL};
     static const profile_spec volts = {"drive.voltage", 1e4, 4, 0};
     int rc = section(d, obj, "drive", keys);
     if (rc)
@@ -511,6 +542,9 @@ static int decode_drive(dec *d, const cJSON *obj, sim_drive *drive)
     if (!motor)
         return missing(d, "drive.motor");
     if ((rc = decode_motor(d, motor, &drive->motor)))
+        return rc;
+    const cJSON *battery = member(obj, "battery");
+    if (battery && (rc = decode_battery(d, battery, drive)))
         return rc;
     if (voltage && command)
         return fail(d, "invalid_value", "drive.command",

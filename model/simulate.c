@@ -148,6 +148,7 @@ static const struct {
     {"electrical_energy", "J"}, {"copper_loss", "J"}, {"other_loss", "J"},
     {"w_ref1", "rad/s"}, {"w_ref2", "rad/s"}, {"w_ref3", "rad/s"}, {"w_ref4", "rad/s"},
     {"x_cmd", "m"},  {"y_cmd", "m"},   {"psi_cmd", "rad"}, {"tracking_error", "m"},
+    {"V_bus", "V"},  {"I_battery", "A"}, {"battery_energy", "J"}, {"battery_loss", "J"},
     {"F1", "N"},     {"F2", "N"},      {"F3", "N"},      {"F4", "N"},
     {"mu_required1", "1"}, {"mu_required2", "1"}, {"mu_required3", "1"},
     {"mu_required4", "1"},
@@ -199,10 +200,13 @@ int sim_series_layout(const sim_request *req, dyn_model model, sim_series out[SI
     for (int s = 0; s < SIM_SERIES_COUNT; s++) {
         const int drive = s >= SIM_V1 && s <= SIM_OTHER_LOSS;
         const int command = s >= SIM_WREF1 && s <= SIM_TRACKING_ERROR;
+        const int battery = s >= SIM_V_BUS && s <= SIM_BATTERY_LOSS;
         const int forces = s >= SIM_F1 && s <= SIM_F4;
         const int mu = s >= SIM_MU1 && s <= SIM_MU4;
         if ((drive && req->drive.mode == SIM_DRIVE_TORQUES) ||
-            (command && req->drive.mode != SIM_DRIVE_COMMAND) || (forces && model != DYN_EXACT) ||
+            (command && req->drive.mode != SIM_DRIVE_COMMAND) ||
+            (battery && (req->drive.mode == SIM_DRIVE_TORQUES || !req->drive.has_battery)) ||
+            (forces && model != DYN_EXACT) ||
             (mu && !has_mu_required(req, model)))
             continue;
         out[n++] = (sim_series)s;
@@ -241,17 +245,23 @@ size_t sim_request_result_bytes(const sim_request *req, dyn_model m)
 }
 
 /* After the model's state (dynamics.h): with a drive E and Q; in command
- * mode then z_1..z_4 and x_cmd, y_cmd, psi_cmd. */
-enum { X_E = 0, X_Q, X_Z, X_CMD = X_Z + 4, X_COUNT_VOLTAGE = X_Z, X_COUNT_COMMAND = X_CMD + 3 };
+ * mode then z_1..z_4 and x_cmd, y_cmd, psi_cmd; with a battery last E_bat
+ * and Q_bat (battery_index). */
+enum { X_E = 0, X_Q, X_Z, X_CMD = X_Z + 4, X_COUNT_VOLTAGE = X_Z, X_COUNT_COMMAND = X_CMD + 3,
+       X_COUNT_BATTERY = 2 };
+
+/* Index of E_bat in the state (Q_bat follows); the drive's states come first. */
+static int battery_index(const sim_drive *dr, dyn_model model)
+{
+    return dyn_state_size(model) +
+           (dr->mode == SIM_DRIVE_COMMAND ? X_COUNT_COMMAND : X_COUNT_VOLTAGE);
+}
 
 int sim_state_size(const sim_request *req, dyn_model model)
 {
-    switch (req->drive.mode) {
-    case SIM_DRIVE_VOLTAGE: return dyn_state_size(model) + X_COUNT_VOLTAGE;
-    case SIM_DRIVE_COMMAND: return dyn_state_size(model) + X_COUNT_COMMAND;
-    case SIM_DRIVE_TORQUES:
-    default: return dyn_state_size(model);
-    }
+    if (req->drive.mode == SIM_DRIVE_TORQUES)
+        return dyn_state_size(model);
+    return battery_index(&req->drive, model) + (req->drive.has_battery ? X_COUNT_BATTERY : 0);
 }
 
 static void set_error(sim_error *err, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
@@ -285,26 +295,48 @@ typedef struct solve_ctx {
     double mu;          /* with a friction check */
 } solve_ctx;
 
-/* What the drive does at one state: voltages, torques, currents and, in
- * command mode, the references and the controller's integrator rates. */
+/* What the drive does at one state: voltages, torques, currents, with a
+ * battery the bus, and in command mode the references and the controller's
+ * integrator rates. */
 typedef struct drive_out {
     double V[4], M[4], I[4], wref[4], dz[4];
+    double V_bus, I_bat;
 } drive_out;
 
-/* The PI law of simulate.h (SIM_DRIVE_COMMAND) on wheel speeds w. */
-static void command_voltages(const solve_ctx *s, const double twist[4], const double *y,
-                             const double w[4], drive_out *o)
+/* The PI law of simulate.h (SIM_DRIVE_COMMAND) on wheel speeds w, before
+ * the supply's limit: want[i] = V_unsat,i; dz[i] gets the speed error. */
+static void command_wants(const solve_ctx *s, const double twist[4], const double *y,
+                          const double w[4], drive_out *o, double want[4])
 {
     const sim_controller *pi = &s->drive->controller;
-    const double vb = s->drive->battery_voltage, kff = s->motor.ke * s->motor.G;
+    const double kff = s->motor.ke * s->motor.G;
     const double *z = y + dyn_state_size(s->model) + X_Z;
     dyn_wheels_from_body(&s->coeffs, twist, o->wref); /* (11) */
     for (int i = 0; i < 4; i++) {
         const double e = o->wref[i] - w[i];
-        const double v = (pi->feedforward ? kff * o->wref[i] : 0.0) + pi->kp * e + pi->ki * z[i];
-        o->V[i] = fmin(vb, fmax(-vb, v));
-        o->dz[i] = e + (o->V[i] - v) / pi->kp; /* back-calculation */
+        want[i] = (pi->feedforward ? kff * o->wref[i] : 0.0) + pi->kp * e + pi->ki * z[i];
+        o->dz[i] = e;
     }
+}
+
+/* The voltages the supply lets through: the battery's bus (battery.h), an
+ * ideal +-battery_voltage in command mode, or the wanted ones. */
+static void supply_voltages(const solve_ctx *s, const double want[4], const double w[4],
+                            drive_out *o)
+{
+    if (s->drive->has_battery) {
+        double e[4];
+        battery_bus bus;
+        for (int i = 0; i < 4; i++)
+            e[i] = s->motor.ke * s->motor.G * w[i];
+        battery_solve(&s->drive->battery, s->motor.R, want, e, &bus);
+        memcpy(o->V, bus.V, sizeof o->V);
+        o->V_bus = bus.V_bus, o->I_bat = bus.I_bat;
+        return;
+    }
+    const double vb = s->mode == SIM_DRIVE_COMMAND ? s->drive->battery_voltage : INFINITY;
+    for (int i = 0; i < 4; i++)
+        o->V[i] = fmin(vb, fmax(-vb, want[i]));
 }
 
 static void drive_eval(const solve_ctx *s, const double u[4], const double *y, drive_out *o)
@@ -314,13 +346,16 @@ static void drive_eval(const solve_ctx *s, const double u[4], const double *y, d
         memcpy(o->M, u, sizeof o->M);
         return;
     }
-    double w[4];
+    double w[4], want[4];
     dyn_wheel_speeds(s->model, y, w);
     if (s->mode == SIM_DRIVE_COMMAND)
-        command_voltages(s, u, y, w, o);
+        command_wants(s, u, y, w, o, want);
     else
-        memcpy(o->V, u, sizeof o->V);
+        memcpy(want, u, sizeof want);
+    supply_voltages(s, want, w, o);
     for (int i = 0; i < 4; i++) {
+        if (s->mode == SIM_DRIVE_COMMAND) /* back-calculation anti-windup */
+            o->dz[i] += (o->V[i] - want[i]) / s->drive->controller.kp;
         o->I[i] = motor_current(&s->motor, o->V[i], w[i]);
         o->M[i] = motor_wheel_torque(&s->motor, o->I[i]);
     }
@@ -335,6 +370,12 @@ static void drive_rates(const solve_ctx *s, const double u[4], const double *y,
     for (int i = 0; i < 4; i++) {
         ydot[b + X_E] += o->V[i] * o->I[i];
         ydot[b + X_Q] += s->motor.R * o->I[i] * o->I[i];
+    }
+    if (s->drive->has_battery) {
+        const battery_params *bat = &s->drive->battery;
+        const int k = battery_index(s->drive, s->model);
+        ydot[k] = bat->nominal_voltage * o->I_bat;
+        ydot[k + 1] = (bat->resistance + bat->wiring_resistance) * o->I_bat * o->I_bat;
     }
     if (s->mode != SIM_DRIVE_COMMAND)
         return;
@@ -401,13 +442,17 @@ static int validate_drive(const sim_drive *dr, sim_error *err)
         set_error(err, "motor parameter %s is invalid (see motor.h)", bad);
         return -EINVAL;
     }
+    if (dr->has_battery && battery_validate(&dr->battery, &bad) != 0) {
+        set_error(err, "battery parameter %s is invalid (see battery.h)", bad);
+        return -EINVAL;
+    }
     if (dr->mode != SIM_DRIVE_COMMAND)
         return 0;
     const sim_controller *pi = &dr->controller;
-    if (!(isfinite(pi->kp) && pi->kp > 0.0 && isfinite(pi->ki) && pi->ki >= 0.0 &&
-          isfinite(dr->battery_voltage) && dr->battery_voltage > 0.0) ||
+    const int supply_ok = dr->has_battery || (isfinite(dr->battery_voltage) && dr->battery_voltage > 0.0);
+    if (!(isfinite(pi->kp) && pi->kp > 0.0 && isfinite(pi->ki) && pi->ki >= 0.0 && supply_ok) ||
         dr->twist.kind == TORQUE_SINE) {
-        set_error(err, "command needs kp > 0, ki >= 0, battery_voltage > 0 and a constant or piecewise twist");
+        set_error(err, "command needs kp > 0, ki >= 0, battery_voltage > 0 (or a battery) and a constant or piecewise twist");
         return -EINVAL;
     }
     return 0;
@@ -541,6 +586,13 @@ static void sample_row(const solve_ctx *s, double t, const double *y, double e0,
         row[SIM_Y_CMD] = y[b + X_CMD + 1];
         row[SIM_PSI_CMD] = y[b + X_CMD + 2];
         row[SIM_TRACKING_ERROR] = hypot(y[0] - y[b + X_CMD], y[1] - y[b + X_CMD + 1]);
+    }
+    if (s->mode != SIM_DRIVE_TORQUES && s->drive->has_battery) {
+        const int k = battery_index(s->drive, s->model);
+        row[SIM_V_BUS] = o.V_bus;
+        row[SIM_I_BATTERY] = o.I_bat;
+        row[SIM_BATTERY_ENERGY] = y[k];
+        row[SIM_BATTERY_LOSS] = y[k + 1];
     }
     if (s->model == DYN_EXACT) {
         double F[4], mu[4];

@@ -34,6 +34,7 @@
 #include <stdatomic.h>
 #include <stddef.h>
 
+#include "battery.h"
 #include "dynamics.h"
 #include "motor.h"
 #include "robot.h"
@@ -110,13 +111,25 @@ typedef struct sim_controller {
     int feedforward; /* add k_e G w_ref */
 } sim_controller;
 
+/*
+ * With has_battery (VOLTAGE and COMMAND), the four controllers share the bus
+ * of battery.h: each wheel's voltage (the profile's, or the PI's V_unsat) is
+ * limited to +-V_bus, the bus solved with the currents at every evaluation,
+ * and the state carries two more integrals, the battery's energy
+ * E_bat = int V_nom I_bat dt and its loss Q_bat = int R_b I_bat^2 dt, so
+ * that E_bat - Q_bat = electrical_energy (power through ideal controllers).
+ * Without it the supply is ideal: none in voltage mode, +-battery_voltage in
+ * command mode.
+ */
 typedef struct sim_drive {
     sim_drive_mode mode;
     motor_params motor;       /* VOLTAGE and COMMAND */
     torque_profile voltage;   /* VOLTAGE: volts per wheel */
     torque_profile twist;     /* COMMAND: (v_xi, v_eta, omega, unused) */
     sim_controller controller; /* COMMAND */
-    double battery_voltage;   /* COMMAND, > 0 */
+    double battery_voltage;   /* COMMAND without a battery, > 0 */
+    int has_battery;
+    battery_params battery;   /* with has_battery */
 } sim_drive;
 
 /* Optional no-slip check (exact model): slip_onset_t is the first time at
@@ -169,7 +182,8 @@ const torque_profile *sim_input_profile(const sim_request *req);
 /*
  * Output series, in the order they are written.  Every result has the
  * common ones (t .. constraint_residual); a drive adds V1 .. other_loss,
- * and command mode w_ref1 .. tracking_error (|r - r_cmd|, m);
+ * command mode w_ref1 .. tracking_error (|r - r_cmd|, m), a battery
+ * V_bus .. battery_loss;
  * the exact model adds F1..F4, and mu_required1..4 when the request has a
  * drive or a friction check.  A result's `series` lists which, in this order,
  * so the series of one request's runs are always a prefix of the exact run's.
@@ -182,6 +196,7 @@ typedef enum sim_series {
     SIM_ELECTRICAL_ENERGY, SIM_COPPER_LOSS, SIM_OTHER_LOSS,
     SIM_WREF1, SIM_WREF2, SIM_WREF3, SIM_WREF4, SIM_X_CMD, SIM_Y_CMD, SIM_PSI_CMD,
     SIM_TRACKING_ERROR,
+    SIM_V_BUS, SIM_I_BATTERY, SIM_BATTERY_ENERGY, SIM_BATTERY_LOSS,
     SIM_F1, SIM_F2, SIM_F3, SIM_F4,
     SIM_MU1, SIM_MU2, SIM_MU3, SIM_MU4,
     SIM_SERIES_COUNT
