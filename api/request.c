@@ -529,10 +529,36 @@ static int decode_battery(dec *d, const cJSON *obj, sim_drive *drive)
     return rc;
 }
 
+/* drive.current_limit (simulate.h): stator and/or supply, in amperes. */
+static int decode_current_limit(dec *d, const cJSON *obj, sim_drive *drive)
+{
+    static const char *const keys[] = {"stator", "supply", NULL};
+    int rc = section(d, obj, "drive.current_limit", keys);
+    const cJSON *st = member(obj, "stator"), *su = member(obj, "supply");
+    if (!rc && !st && !su)
+        return fail(d, "missing_field", "drive.current_limit.supply",
+                    "%s or drive.current_limit.stator is required%s", "");
+    if (!rc && st)
+        rc = number_in(d, st, "drive.current_limit.stator", 0, 1, 1e4, &drive->stator_limit);
+    if (!rc && su)
+        rc = number_in(d, su, "drive.current_limit.supply", 0, 1, 1e4, &drive->supply_limit);
+    return rc;
+}
+
+/* A supply limit needs a bus: a battery, or command mode's ideal one. */
+static int check_supply_limit(dec *d, const sim_drive *drive)
+{
+    if (drive->supply_limit > 0.0 && !drive->has_battery && drive->mode != SIM_DRIVE_COMMAND)
+        return fail(d, "invalid_value", "drive.current_limit.supply",
+                    "%s needs a supply to draw from: add drive.battery%s", "");
+    return 0;
+}
+
 /* drive: a motor and exactly one of voltage and command. */
 static int decode_drive(dec *d, const cJSON *obj, sim_drive *drive)
 {
-    static const char *const keys[] = {"motor", "voltage", "command", "battery", NULL};
+    static const char *const keys[] = {"motor",   "voltage",       "command",
+                                       "battery", "current_limit", NULL};
     static const profile_spec volts = {"drive.voltage", 1e4, 4, 0};
     int rc = section(d, obj, "drive", keys);
     if (rc)
@@ -546,15 +572,18 @@ static int decode_drive(dec *d, const cJSON *obj, sim_drive *drive)
     const cJSON *battery = member(obj, "battery");
     if (battery && (rc = decode_battery(d, battery, drive)))
         return rc;
+    const cJSON *limit = member(obj, "current_limit");
+    if (limit && (rc = decode_current_limit(d, limit, drive)))
+        return rc;
     if (voltage && command)
         return fail(d, "invalid_value", "drive.command",
                     "%s and drive.voltage exclude each other: give one%s", "");
     if (command)
-        return decode_command(d, command, drive);
+        return (rc = decode_command(d, command, drive)) ? rc : check_supply_limit(d, drive);
     if (!voltage)
         return fail(d, "missing_field", "drive.voltage", "%s (or drive.command) is required%s", "");
     drive->mode = SIM_DRIVE_VOLTAGE;
-    return decode_profile(d, voltage, &volts, &drive->voltage);
+    return (rc = decode_profile(d, voltage, &volts, &drive->voltage)) ? rc : check_supply_limit(d, drive);
 }
 
 static int decode_friction(dec *d, const cJSON *obj, sim_friction *f)

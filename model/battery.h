@@ -30,6 +30,16 @@
  * one root, which is negative only when back-driven motors push more current
  * through R_b than V_nom / R_b (reversing at full speed on a weak battery).
  *
+ * A supply current limit L (per controller, on the current it draws, not
+ * on what it regenerates) makes a controller that would draw more than L
+ * lower its duty until it draws L: a constant load, b += R_b L.  Its
+ * terminal voltage then solves V_i (V_i - e_i) = L R V_bus on the side of
+ * the duty it lowered.  The bus equation is still a quadratic between
+ * breakpoints (the |u_i|, and the bus voltages at which a controller's
+ * unlimited draw is L), so the solve stays closed-form; the kind of each
+ * controller on an interval is read at a point inside it.  The limit acts
+ * only on a positive bus.
+ *
  * Thread safety: pure functions.
  */
 #ifndef MECANUM_BATTERY_H
@@ -50,16 +60,20 @@ typedef struct battery_params {
     double wiring_resistance; /* ohm, >= 0 */
 } battery_params;
 
-/* The bus at one instant: the bus voltage, the four terminal voltages and
- * the battery current I_bat = sum of the supply currents. */
+/* The bus at one instant: the bus voltage, the four terminal voltages, the
+ * battery current I_bat = sum of the supply currents, and which controllers
+ * the supply limit holds back (1) or not (0). */
 typedef struct battery_bus {
     double V_bus, V[4], I_bat;
+    int supply_limited[4];
 } battery_bus;
 
 /* Solves the bus (see header) for controllers asked for u[i], motors of
- * resistance R_motor > 0 with back-emfs e[i].  R_b = 0 gives V_bus = V_nom. */
-void battery_solve(const battery_params *b, double R_motor, const double u[4], const double e[4],
-                   battery_bus *out);
+ * resistance R_motor > 0 with back-emfs e[i], and a supply current limit
+ * supply_limit > 0 per controller (INFINITY: none).  R_b = 0 gives
+ * V_bus = V_nom: an ideal supply. */
+void battery_solve(const battery_params *b, double R_motor, double supply_limit, const double u[4],
+                   const double e[4], battery_bus *out);
 
 /* 0 if the parameters are finite with V_nom > 0 and both resistances >= 0;
  * else -EINVAL with *bad (may be NULL) the offending field's name. */

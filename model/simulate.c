@@ -149,6 +149,8 @@ static const struct {
     {"w_ref1", "rad/s"}, {"w_ref2", "rad/s"}, {"w_ref3", "rad/s"}, {"w_ref4", "rad/s"},
     {"x_cmd", "m"},  {"y_cmd", "m"},   {"psi_cmd", "rad"}, {"tracking_error", "m"},
     {"V_bus", "V"},  {"I_battery", "A"}, {"battery_energy", "J"}, {"battery_loss", "J"},
+    {"current_limited1", "1"}, {"current_limited2", "1"}, {"current_limited3", "1"},
+    {"current_limited4", "1"},
     {"F1", "N"},     {"F2", "N"},      {"F3", "N"},      {"F4", "N"},
     {"mu_required1", "1"}, {"mu_required2", "1"}, {"mu_required3", "1"},
     {"mu_required4", "1"},
@@ -201,11 +203,13 @@ int sim_series_layout(const sim_request *req, dyn_model model, sim_series out[SI
         const int drive = s >= SIM_V1 && s <= SIM_OTHER_LOSS;
         const int command = s >= SIM_WREF1 && s <= SIM_TRACKING_ERROR;
         const int battery = s >= SIM_V_BUS && s <= SIM_BATTERY_LOSS;
+        const int limited = s >= SIM_LIMITED1 && s <= SIM_LIMITED4;
         const int forces = s >= SIM_F1 && s <= SIM_F4;
         const int mu = s >= SIM_MU1 && s <= SIM_MU4;
         if ((drive && req->drive.mode == SIM_DRIVE_TORQUES) ||
             (command && req->drive.mode != SIM_DRIVE_COMMAND) ||
             (battery && (req->drive.mode == SIM_DRIVE_TORQUES || !req->drive.has_battery)) ||
+            (limited && (req->drive.mode == SIM_DRIVE_TORQUES || !sim_drive_limits_current(&req->drive))) ||
             (forces && model != DYN_EXACT) ||
             (mu && !has_mu_required(req, model)))
             continue;
@@ -300,7 +304,7 @@ typedef struct solve_ctx {
  * integrator rates. */
 typedef struct drive_out {
     double V[4], M[4], I[4], wref[4], dz[4];
-    double V_bus, I_bat;
+    double V_bus, I_bat, limited[4];
 } drive_out;
 
 /* The PI law of simulate.h (SIM_DRIVE_COMMAND) on wheel speeds w, before
@@ -319,24 +323,38 @@ static void command_wants(const solve_ctx *s, const double twist[4], const doubl
     }
 }
 
-/* The voltages the supply lets through: the battery's bus (battery.h), an
- * ideal +-battery_voltage in command mode, or the wanted ones. */
+/* The voltages the controllers and the supply let through (simulate.h):
+ * the stator limit's window, then the battery's bus (battery.h), an ideal
+ * +-battery_voltage in command mode (a bus without resistance), or none. */
 static void supply_voltages(const solve_ctx *s, const double want[4], const double w[4],
                             drive_out *o)
 {
-    if (s->drive->has_battery) {
-        double e[4];
-        battery_bus bus;
-        for (int i = 0; i < 4; i++)
-            e[i] = s->motor.ke * s->motor.G * w[i];
-        battery_solve(&s->drive->battery, s->motor.R, want, e, &bus);
-        memcpy(o->V, bus.V, sizeof o->V);
-        o->V_bus = bus.V_bus, o->I_bat = bus.I_bat;
-        return;
+    const sim_drive *dr = s->drive;
+    const double R = s->motor.R;
+    double e[4], u[4];
+    for (int i = 0; i < 4; i++) {
+        e[i] = s->motor.ke * s->motor.G * w[i];
+        u[i] = want[i];
+        if (dr->stator_limit > 0.0)
+            u[i] = fmin(e[i] + R * dr->stator_limit, fmax(e[i] - R * dr->stator_limit, u[i]));
     }
-    const double vb = s->mode == SIM_DRIVE_COMMAND ? s->drive->battery_voltage : INFINITY;
-    for (int i = 0; i < 4; i++)
-        o->V[i] = fmin(vb, fmax(-vb, want[i]));
+    battery_bus bus = {.V_bus = INFINITY};
+    if (dr->has_battery || s->mode == SIM_DRIVE_COMMAND) {
+        const battery_params ideal = {dr->battery_voltage, 0.0, 0.0};
+        battery_solve(dr->has_battery ? &dr->battery : &ideal, R,
+                      dr->supply_limit > 0.0 ? dr->supply_limit : INFINITY, u, e, &bus);
+    } else {
+        memcpy(bus.V, u, sizeof bus.V);
+    }
+    memcpy(o->V, bus.V, sizeof o->V);
+    o->V_bus = bus.V_bus, o->I_bat = bus.I_bat;
+    for (int i = 0; i < 4; i++) /* the stator limit binds if the bus left its voltage */
+        o->limited[i] = bus.supply_limited[i] || (u[i] != want[i] && o->V[i] == u[i]);
+}
+
+int sim_drive_limits_current(const sim_drive *dr)
+{
+    return dr->stator_limit > 0.0 || dr->supply_limit > 0.0;
 }
 
 static void drive_eval(const solve_ctx *s, const double u[4], const double *y, drive_out *o)
@@ -444,6 +462,12 @@ static int validate_drive(const sim_drive *dr, sim_error *err)
     }
     if (dr->has_battery && battery_validate(&dr->battery, &bad) != 0) {
         set_error(err, "battery parameter %s is invalid (see battery.h)", bad);
+        return -EINVAL;
+    }
+    if (!(isfinite(dr->stator_limit) && dr->stator_limit >= 0.0 && isfinite(dr->supply_limit) &&
+          dr->supply_limit >= 0.0) ||
+        (dr->supply_limit > 0.0 && !dr->has_battery && dr->mode != SIM_DRIVE_COMMAND)) {
+        set_error(err, "current limits must be finite and positive, and a supply limit needs a supply");
         return -EINVAL;
     }
     if (dr->mode != SIM_DRIVE_COMMAND)
@@ -594,6 +618,8 @@ static void sample_row(const solve_ctx *s, double t, const double *y, double e0,
         row[SIM_BATTERY_ENERGY] = y[k];
         row[SIM_BATTERY_LOSS] = y[k + 1];
     }
+    for (int i = 0; i < 4; i++)
+        row[SIM_LIMITED1 + i] = o.limited[i];
     if (s->model == DYN_EXACT) {
         double F[4], mu[4];
         grip_required(s, v, o.M, F, mu);

@@ -120,6 +120,16 @@ typedef struct sim_controller {
  * that E_bat - Q_bat = electrical_energy (power through ideal controllers).
  * Without it the supply is ideal: none in voltage mode, +-battery_voltage in
  * command mode.
+ *
+ * Current limits (VOLTAGE and COMMAND), the duty-cycle clamp of a motor
+ * controller that measures its current continuously: a stator limit L keeps
+ * |I_i| <= L by limiting V_i to [e_i - R L, e_i + R L] (e_i = k_e G w_i)
+ * before the supply's limit, a supply limit keeps the current drawn from
+ * the bus at most L (battery.h; it needs a bus: a battery, or command mode's
+ * battery_voltage).  The series current_limited1..4 are 1 where a limit
+ * holds the voltage back, 0 elsewhere.  In command mode the PI's
+ * anti-windup sees the limited voltage like the saturated one.  A stator
+ * limit cannot hold when the back-emf alone exceeds the bus (|e_i| > V_bus).
  */
 typedef struct sim_drive {
     sim_drive_mode mode;
@@ -130,6 +140,8 @@ typedef struct sim_drive {
     double battery_voltage;   /* COMMAND without a battery, > 0 */
     int has_battery;
     battery_params battery;   /* with has_battery */
+    double stator_limit;      /* A per motor, > 0; 0: none */
+    double supply_limit;      /* A per controller, > 0; 0: none; needs a supply */
 } sim_drive;
 
 /* Optional no-slip check (exact model): slip_onset_t is the first time at
@@ -178,12 +190,14 @@ void sim_tolerances_used(const sim_request *req, dyn_model model, double *rtol, 
 /* The profile whose knots are the integration breakpoints: the torques, the
  * voltages or the twist. */
 const torque_profile *sim_input_profile(const sim_request *req);
+/* 1 if the drive has a stator or supply current limit. */
+int sim_drive_limits_current(const sim_drive *dr);
 
 /*
  * Output series, in the order they are written.  Every result has the
  * common ones (t .. constraint_residual); a drive adds V1 .. other_loss,
  * command mode w_ref1 .. tracking_error (|r - r_cmd|, m), a battery
- * V_bus .. battery_loss;
+ * V_bus .. battery_loss, a current limit current_limited1..4;
  * the exact model adds F1..F4, and mu_required1..4 when the request has a
  * drive or a friction check.  A result's `series` lists which, in this order,
  * so the series of one request's runs are always a prefix of the exact run's.
@@ -197,6 +211,7 @@ typedef enum sim_series {
     SIM_WREF1, SIM_WREF2, SIM_WREF3, SIM_WREF4, SIM_X_CMD, SIM_Y_CMD, SIM_PSI_CMD,
     SIM_TRACKING_ERROR,
     SIM_V_BUS, SIM_I_BATTERY, SIM_BATTERY_ENERGY, SIM_BATTERY_LOSS,
+    SIM_LIMITED1, SIM_LIMITED2, SIM_LIMITED3, SIM_LIMITED4,
     SIM_F1, SIM_F2, SIM_F3, SIM_F4,
     SIM_MU1, SIM_MU2, SIM_MU3, SIM_MU4,
     SIM_SERIES_COUNT

@@ -80,7 +80,7 @@ static void bus_closed_forms(void)
         const double Rb = bats[k].resistance + bats[k].wiring_resistance;
         battery_bus bus;
         /* 1: stall at full duty */
-        battery_solve(&bats[k], R, (double[4]){13, -13, 12, 20}, (double[4]){0}, &bus);
+        battery_solve(&bats[k], R, INFINITY, (double[4]){13, -13, 12, 20}, (double[4]){0}, &bus);
         const double want = Vnom / (1 + 4 * Rb / R);
         /* a handful of operations on numbers near 12: 1e-13 relative */
         CHECK_NEAR(bus.V_bus, want, 1e-13 * Vnom);
@@ -88,7 +88,7 @@ static void bus_closed_forms(void)
         CHECK(bus.V[0] == bus.V_bus && bus.V[1] == -bus.V_bus);
         /* 2: equal duty below 1, moving wheels */
         const double U = 5.0, e = 1.5;
-        battery_solve(&bats[k], R, (double[4]){U, U, U, U}, (double[4]){e, e, e, e}, &bus);
+        battery_solve(&bats[k], R, INFINITY, (double[4]){U, U, U, U}, (double[4]){e, e, e, e}, &bus);
         const double root = (Vnom + sqrt(Vnom * Vnom - 16 * Rb * U * (U - e) / R)) / 2;
         CHECK_NEAR(bus.V_bus, root, 1e-13 * Vnom);
         CHECK(bus.V[2] == U);
@@ -99,7 +99,7 @@ static void bus_closed_forms(void)
     battery_bus bus;
     const double u[4] = {11.5, -4, 3, 0}, e[4] = {2, 5, 3.5, 1};
     const battery_params b = {Vnom, 0.02, 0.01};
-    battery_solve(&b, R, u, e, &bus);
+    battery_solve(&b, R, INFINITY, u, e, &bus);
     double I = 0;
     for (int i = 0; i < 4; i++)
         I += bus.V[i] / bus.V_bus * (bus.V[i] - e[i]) / R;
