@@ -456,7 +456,7 @@ static int number_in(dec *d, const cJSON *it, const char *field, double lo, int 
 
 static int decode_controller(dec *d, const cJSON *obj, sim_controller *pi)
 {
-    static const char *const keys[] = {"kp", "ki", "feedforward", NULL};
+    static const char *const keys[] = {"kp", "ki", "feedforward", "period", NULL};
     const char *P = "drive.command.controller";
     int rc = section(d, obj, P, keys);
     const cJSON *kp = member(obj, "kp"), *ki = member(obj, "ki"), *ff = member(obj, "feedforward");
@@ -466,6 +466,9 @@ static int decode_controller(dec *d, const cJSON *obj, sim_controller *pi)
     if (!rc)
         rc = ki ? number_in(d, ki, "drive.command.controller.ki", 0, 0, 1e6, &pi->ki)
                 : missing(d, "drive.command.controller.ki");
+    const cJSON *period = member(obj, "period");
+    if (!rc && period)
+        rc = number_in(d, period, "drive.command.controller.period", 1e-4, 0, 10, &pi->period);
     if (!rc && ff) {
         if (!cJSON_IsBool(ff))
             return fail(d, "invalid_type", "drive.command.controller.feedforward",
@@ -500,6 +503,20 @@ static int decode_command(dec *d, const cJSON *obj, sim_drive *drive)
     if (!vb)
         return missing(d, "drive.command.battery_voltage");
     return number_in(d, vb, "drive.command.battery_voltage", 0, 1, 1e4, &drive->battery_voltage);
+}
+
+/* A discrete PI's updates are restarts of the stepper: at most
+ * SIM_MAX_CONTROLLER_TICKS of them. */
+static int check_controller_updates(dec *d, const sim_request *sim)
+{
+    const double T = sim->drive.controller.period;
+    if (sim->drive.mode != SIM_DRIVE_COMMAND || !(T > 0.0) ||
+        sim->t_end / T <= SIM_MAX_CONTROLLER_TICKS)
+        return 0;
+    api_error_set(d->err, 422, "limit_exceeded", "drive.command.controller.period",
+                  "drive.command.controller.period gives %.0f updates in t_end; the limit is %.0f",
+                  ceil(sim->t_end / T), SIM_MAX_CONTROLLER_TICKS);
+    return -EINVAL;
 }
 
 /* drive.battery (battery.h): every field optional, WPILib's defaults. */
@@ -773,7 +790,7 @@ int api_request_decode_tree(const cJSON *root, api_kind kind, const api_limits *
     }
     if (!rc && (it = member(root, "solver")))
         rc = decode_solver(&d, it, &out->sim.solver);
-    return rc;
+    return rc ? rc : check_controller_updates(&d, &out->sim);
 }
 
 int api_request_decode(const char *body, size_t len, api_kind kind, const api_limits *lim,

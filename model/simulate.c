@@ -254,11 +254,23 @@ size_t sim_request_result_bytes(const sim_request *req, dyn_model m)
 enum { X_E = 0, X_Q, X_Z, X_CMD = X_Z + 4, X_COUNT_VOLTAGE = X_Z, X_COUNT_COMMAND = X_CMD + 3,
        X_COUNT_BATTERY = 2 };
 
+static int is_discrete(const sim_drive *dr)
+{
+    return dr->mode == SIM_DRIVE_COMMAND && dr->controller.period > 0.0;
+}
+
+/* Index of the discrete PI's held u_1..u_4 (simulate.h), after the commanded pose. */
+static int held_index(dyn_model model)
+{
+    return dyn_state_size(model) + X_COUNT_COMMAND;
+}
+
 /* Index of E_bat in the state (Q_bat follows); the drive's states come first. */
 static int battery_index(const sim_drive *dr, dyn_model model)
 {
-    return dyn_state_size(model) +
-           (dr->mode == SIM_DRIVE_COMMAND ? X_COUNT_COMMAND : X_COUNT_VOLTAGE);
+    if (dr->mode != SIM_DRIVE_COMMAND)
+        return dyn_state_size(model) + X_COUNT_VOLTAGE;
+    return held_index(model) + (is_discrete(dr) ? 4 : 0);
 }
 
 int sim_state_size(const sim_request *req, dyn_model model)
@@ -370,12 +382,34 @@ static void drive_eval(const solve_ctx *s, const double u[4], const double *y, d
         command_wants(s, u, y, w, o, want);
     else
         memcpy(want, u, sizeof want);
+    if (is_discrete(s->drive)) { /* held since the last update */
+        memcpy(want, y + held_index(s->model), sizeof want);
+        memset(o->dz, 0, sizeof o->dz);
+    }
     supply_voltages(s, want, w, o);
     for (int i = 0; i < 4; i++) {
-        if (s->mode == SIM_DRIVE_COMMAND) /* back-calculation anti-windup */
+        if (s->mode == SIM_DRIVE_COMMAND && !is_discrete(s->drive)) /* back-calculation */
             o->dz[i] += (o->V[i] - want[i]) / s->drive->controller.kp;
         o->I[i] = motor_current(&s->motor, o->V[i], w[i]);
         o->M[i] = motor_wheel_torque(&s->motor, o->I[i]);
+    }
+}
+
+/* The discrete PI's update at t_k (simulate.h): u_k and z_k+1 into y. */
+static void controller_update(const solve_ctx *s, double t, double *y)
+{
+    double twist[4], w[4], want[4];
+    drive_out o;
+    memset(&o, 0, sizeof o);
+    torque_eval(s->input, t, twist);
+    dyn_wheel_speeds(s->model, y, w);
+    command_wants(s, twist, y, w, &o, want); /* o.dz = e_k */
+    supply_voltages(s, want, w, &o);
+    const sim_controller *pi = &s->drive->controller;
+    double *z = y + dyn_state_size(s->model) + X_Z, *held = y + held_index(s->model);
+    for (int i = 0; i < 4; i++) {
+        z[i] += pi->period * (o.dz[i] + (o.V[i] - want[i]) / pi->kp);
+        held[i] = want[i];
     }
 }
 
@@ -473,6 +507,10 @@ static int validate_drive(const sim_drive *dr, sim_error *err)
     if (dr->mode != SIM_DRIVE_COMMAND)
         return 0;
     const sim_controller *pi = &dr->controller;
+    if (!(isfinite(pi->period) && pi->period >= 0.0)) {
+        set_error(err, "controller period must be finite and not negative");
+        return -EINVAL;
+    }
     const int supply_ok = dr->has_battery || (isfinite(dr->battery_voltage) && dr->battery_voltage > 0.0);
     if (!(isfinite(pi->kp) && pi->kp > 0.0 && isfinite(pi->ki) && pi->ki >= 0.0 && supply_ok) ||
         dr->twist.kind == TORQUE_SINE) {
@@ -502,6 +540,12 @@ static int validate(const sim_request *req, sim_error *err)
     }
     if (!isfinite(req->t_end) || !(req->t_end > 0.0)) {
         set_error(err, "t_end must be finite and positive");
+        return -EINVAL;
+    }
+    if (is_discrete(&req->drive) &&
+        !(req->t_end / req->drive.controller.period <= SIM_MAX_CONTROLLER_TICKS)) {
+        set_error(err, "t_end / controller period must be at most %.0f updates",
+                  SIM_MAX_CONTROLLER_TICKS);
         return -EINVAL;
     }
     if (req->samples < 2 || req->samples > SIZE_MAX / (SIM_SERIES_COUNT * sizeof(double))) {
@@ -663,10 +707,19 @@ typedef struct run_state {
     sim_stats st;
     double t_start; /* wall clock */
     double t;       /* where the stepper is */
-    double seg_end; /* end of the current torque segment */
+    double seg_end; /* end of the current segment: a knot or a controller update */
+    double knot;    /* the input profile's next knot (+inf: none) */
+    long tick;      /* discrete PI: index of the next update */
     double stop;    /* the stop time set in the stepper */
     double tiny;    /* times closer than this are the same time */
 } run_state;
+
+/* Time of the discrete PI's next update; +inf without one. */
+static double next_tick(const run_state *rs)
+{
+    const sim_drive *dr = &rs->req->drive;
+    return is_discrete(dr) ? (double)rs->tick * dr->controller.period : INFINITY;
+}
 
 static void run_free(run_state *rs)
 {
@@ -777,10 +830,14 @@ static int run_setup(run_state *rs, dyn_model model, sim_result *out, sim_error 
 
     double *yv = N_VGetArrayPointer(rs->y);
     initial_state(req, model, &rs->s.coeffs, yv);
-    memcpy(rs->ys, yv, (size_t)rs->n * sizeof *rs->ys);
-
     rs->t = 0.0;
     rs->s.segment = torque_segment_of(rs->s.input, rs->t);
+    if (is_discrete(&req->drive)) {
+        controller_update(&rs->s, rs->t, yv);
+        rs->tick = 1;
+    }
+    memcpy(rs->ys, yv, (size_t)rs->n * sizeof *rs->ys);
+
     char msg[200] = "";
     sim_tolerances_used(req, model, &rs->st.rtol, &rs->st.atol);
     rc = integrator_create(rs->st.method, rs->sunctx, rs->y, rs->t, rhs_callback, &rs->s,
@@ -794,7 +851,8 @@ static int run_setup(run_state *rs, dyn_model model, sim_result *out, sim_error 
      * the state cannot change measurably there, and the steppers refuse a
      * tout that close to t0. */
     rs->tiny = 64.0 * DBL_EPSILON * req->t_end;
-    rs->seg_end = torque_segment_end(rs->s.input, rs->s.segment);
+    rs->knot = torque_segment_end(rs->s.input, rs->s.segment);
+    rs->seg_end = fmin(rs->knot, next_tick(rs));
     /* A re-initialisation keeps CVODE's old stop time (and SUNDIALS 6.4
      * cannot clear it), so a stop time is always set: the segment's end or
      * t_end (explicit methods: each sample, in advance_once). */
@@ -807,13 +865,21 @@ static int run_setup(run_state *rs, dyn_model model, sim_result *out, sim_error 
     return watch_slip(rs, err);
 }
 
-/* At a breakpoint: account the segment and restart the stepper past it. */
+/* At a breakpoint: account the segment, pass the knot or update the
+ * discrete PI (or both), and restart the stepper past it. */
 static int restart_at_breakpoint(run_state *rs, sim_error *err)
 {
     accumulate_stats(rs->it, &rs->st);
     rs->t = rs->seg_end;
-    rs->s.segment++;
-    rs->seg_end = torque_segment_end(rs->s.input, rs->s.segment);
+    if (rs->knot - rs->t <= rs->tiny) {
+        rs->s.segment++;
+        rs->knot = torque_segment_end(rs->s.input, rs->s.segment);
+    }
+    if (next_tick(rs) - rs->t <= rs->tiny) {
+        controller_update(&rs->s, rs->t, N_VGetArrayPointer(rs->y));
+        rs->tick++;
+    }
+    rs->seg_end = fmin(rs->knot, next_tick(rs));
     rs->stop = fmin(rs->seg_end, rs->req->t_end);
     if (integrator_reinit(rs->it, rs->t, rs->y) < 0 ||
         integrator_set_stop_time(rs->it, rs->stop) < 0) {
@@ -917,6 +983,9 @@ static int run_march(run_state *rs, sim_error *err)
         if (rc != 0)
             return rc;
         MS_INVARIANT(rs->t >= tout); /* the state stored is the sample's */
+        /* a sample on a breakpoint shows what follows it (right-continuous) */
+        if (j < rs->N - 1 && rs->seg_end - rs->t <= rs->tiny && (rc = restart_at_breakpoint(rs, err)))
+            return rc;
         memcpy(rs->ys + j * n, N_VGetArrayPointer(rs->y), n * sizeof *rs->ys);
     }
     return 0;

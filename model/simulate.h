@@ -105,11 +105,27 @@ typedef enum sim_drive_mode {
     SIM_DRIVE_COMMAND
 } sim_drive_mode;
 
+/*
+ * With period T > 0 the PI is discrete, as robot code runs it (WPILib's
+ * TimedRobot: 20 ms): at t_k = k T it reads w_i(t_k) and w_ref(t_k), asks
+ * for u_k = ff k_e G w_ref + kp e_k + ki z_k and holds u_k until t_k+1
+ * (zero-order hold; the supply's and the current limits' clamps still act
+ * continuously, as the motor controllers do).  The integrator steps forward
+ * Euler with the same back-calculation:
+ *     z_k+1 = z_k + T (e_k + (V_k - u_k) / kp),  V_k the voltage delivered at t_k.
+ * The held u_k and z_k are state with rate 0; each t_k is a stop and
+ * restart of the stepper, like a knot, so no step straddles an update.
+ * Samples at t_k show the new u_k (right-continuous, as profiles are).
+ * At most SIM_MAX_CONTROLLER_TICKS updates per run.
+ */
 typedef struct sim_controller {
     double kp;       /* V per rad/s, > 0 */
     double ki;       /* V per rad, >= 0 */
     int feedforward; /* add k_e G w_ref */
+    double period;   /* s, > 0: discrete; 0: continuous */
 } sim_controller;
+
+#define SIM_MAX_CONTROLLER_TICKS 1000000.0
 
 /*
  * With has_battery (VOLTAGE and COMMAND), the four controllers share the bus
@@ -229,7 +245,7 @@ typedef struct sim_stats {
     sim_method method;  /* the one that ran (never SIM_AUTO) */
     double rtol, atol;  /* the tolerances it ran with (sim_tolerances_used) */
     long steps, rhs_evals, error_test_fails, nonlinear_fails;
-    long restarts; /* re-initialisations at torque breakpoints */
+    long restarts; /* re-initialisations at knots and discrete PI updates */
     double wall_seconds;
     int slip_checked;    /* exact model with a friction check */
     double slip_onset_t; /* first time some mu_required_i > mu; NAN: never */
