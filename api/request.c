@@ -480,7 +480,7 @@ static int decode_controller(dec *d, const cJSON *obj, sim_controller *pi)
 
 static int decode_command(dec *d, const cJSON *obj, sim_drive *drive)
 {
-    static const char *const keys[] = {"twist", "controller", "battery_voltage", NULL};
+    static const char *const keys[] = {"twist", "controller", "battery_voltage", "frame", NULL};
     static const profile_spec twist = {"drive.command.twist", 1e3, 3, 1};
     int rc = section(d, obj, "drive.command", keys);
     if (rc)
@@ -496,6 +496,15 @@ static int decode_command(dec *d, const cJSON *obj, sim_drive *drive)
     if ((rc = decode_controller(d, pi, &drive->controller)))
         return rc;
     drive->mode = SIM_DRIVE_COMMAND;
+    const cJSON *frame = member(obj, "frame");
+    if (frame) {
+        const char *name = NULL;
+        if ((rc = string(d, frame, "drive.command.frame", &name)))
+            return rc;
+        if (strcmp(name, "body") != 0 && strcmp(name, "field") != 0)
+            return fail(d, "invalid_value", "drive.command.frame", "%s must be body or field%s", "");
+        drive->field_frame = strcmp(name, "field") == 0;
+    }
     if (drive->has_battery)
         return vb ? fail(d, "invalid_value", "drive.command.battery_voltage",
                          "%s and drive.battery exclude each other: the battery sets the bus%s", "")

@@ -327,7 +327,13 @@ static void command_wants(const solve_ctx *s, const double twist[4], const doubl
     const sim_controller *pi = &s->drive->controller;
     const double kff = s->motor.ke * s->motor.G;
     const double *z = y + dyn_state_size(s->model) + X_Z;
-    dyn_wheels_from_body(&s->coeffs, twist, o->wref); /* (11) */
+    double body[3] = {twist[0], twist[1], twist[2]};
+    if (s->drive->field_frame) { /* by the model's heading: (14) inverted */
+        const double c = cos(y[2]), sn = sin(y[2]);
+        body[0] = twist[0] * c + twist[1] * sn;
+        body[1] = -twist[0] * sn + twist[1] * c;
+    }
+    dyn_wheels_from_body(&s->coeffs, body, o->wref); /* (11) */
     for (int i = 0; i < 4; i++) {
         const double e = o->wref[i] - w[i];
         want[i] = (pi->feedforward ? kff * o->wref[i] : 0.0) + pi->kp * e + pi->ki * z[i];
@@ -433,7 +439,8 @@ static void drive_rates(const solve_ctx *s, const double u[4], const double *y,
         return;
     for (int i = 0; i < 4; i++)
         ydot[b + X_Z + i] = o->dz[i];
-    const double cp = cos(y[b + X_CMD + 2]), sp = sin(y[b + X_CMD + 2]);
+    const double psi = s->drive->field_frame ? 0.0 : y[b + X_CMD + 2];
+    const double cp = cos(psi), sp = sin(psi);
     ydot[b + X_CMD] = u[0] * cp - u[1] * sp; /* (14) for the commanded pose */
     ydot[b + X_CMD + 1] = u[0] * sp + u[1] * cp;
     ydot[b + X_CMD + 2] = u[2];

@@ -98,6 +98,12 @@ typedef struct sim_solver {
  * back to the limit (continuous, so the adaptive steppers need no restart).
  * The state carries z_1..z_4 and the commanded pose (x_cmd, y_cmd, psi_cmd),
  * the twist integrated in the world frame as in (14), from the initial pose.
+ *
+ * With field_frame the twist's velocities are in the field's axes, as a
+ * driver with a gyro commands them: the controller turns them into body
+ * velocities by the heading psi the model computes (v_xi = v_x cos psi +
+ * v_y sin psi, v_eta = -v_x sin psi + v_y cos psi, the inverse of (14)),
+ * and the commanded pose is their plain integral.
  */
 typedef enum sim_drive_mode {
     SIM_DRIVE_TORQUES = 0,
@@ -156,6 +162,7 @@ typedef struct sim_drive {
     double battery_voltage;   /* COMMAND without a battery, > 0 */
     int has_battery;
     battery_params battery;   /* with has_battery */
+    int field_frame;          /* COMMAND: the twist is (v_x, v_y, omega) in the field */
     double stator_limit;      /* A per motor, > 0; 0: none */
     double supply_limit;      /* A per controller, > 0; 0: none; needs a supply */
 } sim_drive;
