@@ -45,7 +45,8 @@ typedef struct api_limits {
 
 void api_limits_default(api_limits *lim);
 
-typedef enum api_kind { API_SIMULATE = 0, API_COMPARE } api_kind;
+/* API_CHARACTERIZE: characterize_api.h decodes it, with its own rules. */
+typedef enum api_kind { API_SIMULATE = 0, API_COMPARE, API_CHARACTERIZE } api_kind;
 
 /* Most models one request runs (a comparison of all three). */
 #define API_MAX_MODELS DYN_MODEL_COUNT

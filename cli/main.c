@@ -13,6 +13,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "../api/characterize_api.h"
 #include "../api/handler.h"
 
 #define MAX_INPUT (64u << 20) /* 64 MiB: far above any sensible request */
@@ -20,8 +21,10 @@
 static void usage(FILE *f)
 {
     fputs("usage: mecanum-sim simulate|compare [--csv] [FILE|-]\n"
+          "       mecanum-sim characterize [FILE|-]\n"
           "  Reads a JSON request from FILE (or standard input) and prints the\n"
-          "  trajectory as JSON, or as CSV with --csv.  See docs/api.md.\n"
+          "  trajectory as JSON, or as CSV with --csv; characterize prints the\n"
+          "  feedforward constants kS, kV, kA per model and direction.  See docs/api.md.\n"
           "exit status: 0 ok, 2 invalid input, 1 solver or internal failure\n",
           f);
 }
@@ -68,6 +71,8 @@ int main(int argc, char **argv)
         kind = API_SIMULATE;
     else if (strcmp(argv[1], "compare") == 0)
         kind = API_COMPARE;
+    else if (strcmp(argv[1], "characterize") == 0)
+        kind = API_CHARACTERIZE;
     else {
         usage(stderr);
         return 2;
@@ -100,7 +105,8 @@ int main(int argc, char **argv)
     api_limits lim;
     api_limits_default(&lim);
     api_response resp;
-    int rc = api_handle(kind, body, len, &lim, format, &resp);
+    int rc = kind == API_CHARACTERIZE ? api_characterize_handle(body, len, &lim, &resp)
+                                      : api_handle(kind, body, len, &lim, format, &resp);
     free(body);
     if (rc != 0) {
         fputs("{\"error\":{\"code\":\"internal\",\"message\":\"out of memory\"}}\n", stderr);

@@ -1,6 +1,6 @@
 # Physics and SUNDIALS only: no JSON, no HTTP.
 add_library(mecanum_model STATIC
-  bulk.c robot.c torque.c motor.c battery.c dynamics.c linsolve.c lagrange1.c erk_tables.c integrator.c sim_method.c simulate.c
+  bulk.c robot.c torque.c motor.c battery.c dynamics.c linsolve.c lagrange1.c erk_tables.c integrator.c sim_method.c simulate.c characterize.c
   divergence.c invariant.c finite.c nvector_small.c)
 target_include_directories(mecanum_model PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(mecanum_model PUBLIC ${MECANUM_SUNDIALS_LIBS} ${MATH_LIBRARY})

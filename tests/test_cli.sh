@@ -34,6 +34,10 @@ case "$csv" in 't,x,y,psi,v_xi,v_eta,omega,w1,w2,w3,w4,M1,M2,M3,M4,kinetic_energ
 cmp=$(printf '%s' "$valid" | "$cli" compare --csv)
 [ "$(printf '%s\n' "$cmp" | grep -c '^approximate,')" = 5 ] && ok || bad "compare csv rows"
 
+# characterize: the constants per model and direction (values: test_characterize.c)
+chr=$("$cli" characterize "$(dirname "$cases")/../examples/characterize.json") && ok || bad "characterize failed"
+case "$chr" in '{"models":{"exact":{"forward":{"kS":'*'"rotation":{"kS":'*'"approximate":{'*) ok ;; *) bad "characterize output: ${chr:0:120}" ;; esac
+
 # solver failure on valid input: exit 1 with the solver's reason
 err=$(printf '%s' '{"t_end": 10, "solver": {"max_steps": 10}, "torques": {"type": "constant", "values": [0.05,0.25,-0.05,0.2]}}' | "$cli" simulate 2>&1 >/dev/null)
 rc=$?
