@@ -155,6 +155,9 @@ int api_characterize_decode(const char *body, size_t len, const api_limits *lim,
         rc = decode_physics(root, lim, &out->req, err);
         /* six runs per model share the request's deadline */
         out->req.sim.solver.max_wall_s /= 2 * CHAR_DIRECTION_COUNT;
+        /* what one run holds, for the server's memory budget and estimates */
+        out->req.sim.t_end = fmax(out->tests.ramp_time, out->tests.step_time);
+        out->req.sim.samples = (size_t)ceil(out->req.sim.t_end * out->tests.sample_rate) + 1;
     }
     cJSON_Delete(root);
     return rc;

@@ -8,7 +8,9 @@
  * voltage or command, if given, is decoded and not used), "solver",
  * "tests": {ramp_rate, ramp_time, step_voltage, step_time, sample_rate}
  * (SysId's defaults)}.  The robot, drive and solver are decoded by
- * request.h's rules, so their errors name the same fields.
+ * request.h's rules, so their errors name the same fields.  The decoded
+ * req.sim's t_end and samples are those of the longer test, so that
+ * request_cost.h's bounds hold for each of the runs.
  *
  * Ownership: api_characterize_free() releases a decoded request (accepts a
  * zeroed one) whether decoding succeeded or not; responses as handler.h.

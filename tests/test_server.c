@@ -24,6 +24,7 @@
 #include <zlib.h>
 
 #include "catalog.h"
+#include "characterize_api.h"
 #include "check.h"
 #include "gunzip.h"
 #include "handler.h"
@@ -186,6 +187,26 @@ static void test_simulate_matches_handler(int port)
     CHECK(http_request(port, "POST", "/api/v1/compare", FIG4, accept, &r) == 0 && r.status == 200);
     CHECK(strncmp(r.body, "model,t,x,", 10) == 0);
     http_reply_free(&r);
+}
+
+/* POST /api/v1/characterize answers what the CLI's handler does (the
+ * constants' physics: test_characterize.c), and /metrics counts it. */
+static void test_characterize_endpoint(int port)
+{
+    const char *req = "{\"models\":[\"exact\"],\"drive\":{\"motor\":{\"nominal_voltage\":12,"
+                      "\"stall_torque\":2.425,\"stall_current\":133,\"free_current\":2.7,"
+                      "\"free_speed\":556.06,\"gear_ratio\":10.71}},\"tests\":{\"sample_rate\":200}}";
+    http_reply r;
+    CHECK(http_post_json(port, "/api/v1/characterize", req, &r) == 0 && r.status == 200);
+    api_limits lim;
+    api_limits_default(&lim);
+    api_response local;
+    CHECK(api_characterize_handle(req, strlen(req), &lim, &local) == 0 && local.status == 200);
+    CHECK(r.body && local.body && strcmp(r.body, local.body) == 0);
+    api_response_free(&local);
+    http_reply_free(&r);
+    CHECK(http_metric_await_at_least(
+              port, "mecanum_http_requests_total{endpoint=\"characterize\",status=\"200\"}", 1, 10) >= 1);
 }
 
 /* The reply to body with and without Accept-Encoding `ae`; checks the
@@ -914,6 +935,7 @@ int main(int argc, char **argv)
     CHECK(server_spawn(&s, binary, args) == 0);
     test_endpoints(s.port);
     test_simulate_matches_handler(s.port);
+    test_characterize_endpoint(s.port);
     test_errors(s.port);
     test_static(s.port);
     test_shortest_numbers(s.port);

@@ -34,6 +34,7 @@ static const route routes[] = {
     {"/api/v1/presets", EP_PRESETS, ROUTE_GET},    {"/api/v1/openapi.json", EP_OPENAPI, ROUTE_GET},
     {"/healthz", EP_HEALTHZ, ROUTE_GET},           {"/readyz", EP_READYZ, ROUTE_GET},
     {"/metrics", EP_METRICS, ROUTE_GET},           {"/api/v1/queue", EP_QUEUE, ROUTE_GET},
+    {"/api/v1/characterize", EP_CHARACTERIZE, ROUTE_POST},
 };
 
 static const route *find_route(const char *url)
@@ -150,7 +151,10 @@ static enum MHD_Result accept_post(request_state *rs, const route *rt, const cha
         return send_error(rs, 413, "body_too_large", "the request body is larger than the limit",
                           NULL, NULL);
     rs->is_post = 1;
-    rs->kind = rt->ep == EP_SIMULATE ? REQ_SIMULATE : rt->ep == EP_COMPARE ? REQ_COMPARE : REQ_SWEEP;
+    rs->kind = rt->ep == EP_SIMULATE       ? REQ_SIMULATE
+               : rt->ep == EP_COMPARE      ? REQ_COMPARE
+               : rt->ep == EP_CHARACTERIZE ? REQ_CHARACTERIZE
+                                           : REQ_SWEEP;
     response_gzip_wanted(rs);
     return MHD_YES; /* wait for the body */
 }
@@ -284,6 +288,7 @@ enum MHD_Result on_request(void *cls, struct MHD_Connection *conn, const char *u
     switch (rs->kind) {
     case REQ_SIMULATE:
     case REQ_COMPARE:
+    case REQ_CHARACTERIZE:
         return start_simulation(rs);
     case REQ_SWEEP:
         return start_sweep(rs);

@@ -6,6 +6,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "api/characterize_api.h"
 #include "api/request_cost.h"
 #include "model/invariant.h"
 #include "base/clock.h"
@@ -15,10 +16,15 @@
 #include "http/response_gzip.h"
 #include "submit.h"
 
-/* A simulate or compare request's own state (request_state.part). */
+/* A simulate, compare or characterize request's own state
+ * (request_state.part).  A characterisation keeps its request in ch (whose
+ * ch.req is the one run and freed) and its fits in fits. */
 struct simulation {
     request_state *rs;
     api_request req;
+    int characterize;
+    api_characterize ch;
+    char_result fits[API_MAX_MODELS];
     api_format format;
     sim_result results[API_MAX_MODELS];
     int rc[API_MAX_MODELS];
@@ -33,6 +39,7 @@ static void simulation_free(void *part)
 {
     struct simulation *sim = part;
     api_request_free(&sim->req);
+    api_characterize_free(&sim->ch);
     api_results_free(sim->results, API_MAX_MODELS);
     free(sim);
 }
@@ -89,7 +96,10 @@ static void finish_request(struct simulation *sim)
             err = sim->errs[i];
             failed = 1;
         }
-    if (!failed && api_encode(&sim->req, sim->results, sim->format, &rs->resp) != 0) {
+    api_characterize ch = sim->ch;
+    ch.req = sim->req; /* a shallow view: sim->req owns it */
+    if (!failed && (sim->characterize ? api_characterize_encode(&ch, sim->fits, &rs->resp)
+                                      : api_encode(&sim->req, sim->results, sim->format, &rs->resp)) != 0) {
         api_error_set(&err, 500, "internal", NULL, "out of memory while encoding the response");
         failed = 1;
     }
@@ -143,10 +153,13 @@ static int run_model_in_time(struct simulation *sim, int i)
         return -ETIMEDOUT;
     }
     /* a shallow copy: each model gets the time left, the rest is shared read-only */
-    api_request mine = sim->req;
-    if (rs->deadline > 0)
-        mine.sim.solver.max_wall_s = rs->deadline - now;
-    return api_run_model(&mine, i, &sim->results[i], &sim->errs[i]);
+    api_characterize mine = sim->ch;
+    mine.req = sim->req;
+    if (rs->deadline > 0) /* a characterisation's six runs share it */
+        mine.req.sim.solver.max_wall_s =
+            (rs->deadline - now) / (sim->characterize ? 2 * CHAR_DIRECTION_COUNT : 1);
+    return sim->characterize ? api_characterize_model(&mine, i, &sim->fits[i], &sim->errs[i])
+                             : api_run_model(&mine.req, i, &sim->results[i], &sim->errs[i]);
 }
 
 static void model_work(pool_item *item)
@@ -183,6 +196,23 @@ static struct simulation *simulation_new(request_state *rs)
     return sim;
 }
 
+/* The body by its endpoint's rules; a characterisation's api_request
+ * moves into sim->req, so the rest runs as for a comparison. */
+static int decode_request(request_state *rs, struct simulation *sim, api_error *err)
+{
+    const api_limits *lim = &rs->srv->cfg.limits;
+    const char *body = rs->body ? rs->body : "";
+    if (rs->kind != REQ_CHARACTERIZE) {
+        const api_kind kind = rs->kind == REQ_SIMULATE ? API_SIMULATE : API_COMPARE;
+        return api_request_decode(body, rs->len, kind, lim, &sim->req, err);
+    }
+    sim->characterize = 1;
+    int rc = api_characterize_decode(body, rs->len, lim, &sim->ch, err);
+    sim->req = sim->ch.req;
+    memset(&sim->ch.req, 0, sizeof sim->ch.req); /* owned by sim->req now */
+    return rc;
+}
+
 enum MHD_Result start_simulation(request_state *rs)
 {
     server *s = rs->srv;
@@ -191,8 +221,7 @@ enum MHD_Result start_simulation(request_state *rs)
     if (!sim)
         return send_error(rs, 503, "busy", "the server is out of memory; retry", "Retry-After", "2");
     api_error err;
-    const api_kind kind = rs->kind == REQ_SIMULATE ? API_SIMULATE : API_COMPARE;
-    if (api_request_decode(rs->body ? rs->body : "", rs->len, kind, &s->cfg.limits, &sim->req, &err) != 0)
+    if (decode_request(rs, sim, &err) != 0)
         return send_api_error(rs, &err);
     body_release(rs); /* not needed any more: bound memory per request */
     if (atomic_load(&s->shutting_down))

@@ -7,7 +7,7 @@
 
 static const char *const ep_names[EP_COUNT] = {
     "simulate", "compare", "sweep", "jobs", "models", "presets", "limits", "openapi",
-    "healthz", "readyz", "metrics", "static", "other", "queue",
+    "healthz", "readyz", "metrics", "static", "other", "queue", "characterize",
 };
 /* Every status the server's handlers send (api/openapi.json); any other is
  * counted as status="other" */

@@ -58,6 +58,7 @@ typedef enum request_kind {
     REQ_PLAIN = 0,  /* answered from its first callbacks: GET, HEAD, errors */
     REQ_SIMULATE,   /* POST simulate: endpoints/simulations.c */
     REQ_COMPARE,    /* POST compare: endpoints/simulations.c */
+    REQ_CHARACTERIZE, /* POST characterize: endpoints/simulations.c */
     REQ_SWEEP,      /* POST sweep: endpoints/sweep_endpoints.c */
     REQ_JOB_RESULT, /* GET a job's result rebuilt on a worker (job_store_result_is_work) */
 } request_kind;
