@@ -511,11 +511,85 @@ static double mu_at(const sim_result *r, size_t j)
     return mu;
 }
 
+/* The first time series s passes above `level`, interpolated linearly
+ * between samples; +inf: never.  The presets' figures are stated to 0.01 s
+ * on 5 ms samples, where interpolation is far inside that. */
+static double first_above(const sim_result *r, sim_series s, double level)
+{
+    const double *y = SERIES(*r, s), *t = SERIES(*r, SIM_T);
+    for (size_t j = 1; j < r->samples; j++)
+        if (y[j] > level && y[j - 1] <= level)
+            return t[j - 1] + (t[j] - t[j - 1]) * (level - y[j - 1]) / (y[j] - y[j - 1]);
+    return y[0] > level ? 0.0 : INFINITY;
+}
+
+/* The same request with the drive changed by `change`, exact model. */
+static sim_result rerun_exact(const preset_run *p, void (*change)(sim_drive *))
+{
+    sim_request req = p->req.sim;
+    change(&req.drive);
+    return run_or_die(&req, DYN_EXACT);
+}
+
+static void drop_battery(sim_drive *d) { d->has_battery = 0; }
+static void drop_limit(sim_drive *d) { d->stator_limit = 0; }
+
+/* Preset 74's figures: 282 A and 6.36 V at t = 0 (the closed form of
+ * test_battery.c), above 11 V by 0.54 s, 90 % of top speed at 0.72 s
+ * against 0.38 s on an ideal battery, 249 J and 281 J of heat. */
+static void battery_preset_figures(const preset_run *p)
+{
+    const sim_result *e = &p->runs[0];
+    const size_t last = e->samples - 1;
+    const double R = 12.0 / 133.0, want = 12 / (1 + 4 * 0.02 / R);
+    CHECK_NEAR(SERIES(*e, SIM_V_BUS)[0], want, 1e-9);
+    CHECK_NEAR(want, 6.36, 0.005);
+    CHECK(fabs(SERIES(*e, SIM_I_BATTERY)[0] - 282) < 0.5);
+    CHECK(fabs(first_above(e, SIM_V_BUS, 11.0) - 0.54) < 0.005);
+    const double top = SERIES(*e, SIM_V_XI)[last];
+    CHECK(fabs(top - 4.0) < 0.05);
+    CHECK(fabs(first_above(e, SIM_V_XI, 0.9 * top) - 0.72) < 0.005);
+    sim_result ideal = rerun_exact(p, drop_battery);
+    CHECK(fabs(first_above(&ideal, SIM_V_XI, 0.9 * top) - 0.38) < 0.005);
+    sim_result_free(&ideal);
+    CHECK(fabs(SERIES(*e, SIM_BATTERY_LOSS)[last] - 249) < 0.5);
+    CHECK(fabs(SERIES(*e, SIM_COPPER_LOSS)[last] - 281) < 0.5);
+}
+
+/* Preset 75's figures: no slip with the limit, slip at 0 without (mu 3.5);
+ * mu_required at 1.06 = sqrt 2 R w' / g with w' = eff G k_t 40 / J_eff
+ * until 0.39 s; 90 % of top speed at 0.57 s against 0.38 s. */
+static void limit_preset_figures(const preset_run *p)
+{
+    const sim_result *e = &p->runs[0];
+    const robot_params *rb = &p->req.sim.robot;
+    const motor_params *mp = &p->req.sim.drive.motor;
+    const double kt = mp->stall_torque / mp->stall_current, G = mp->gear_ratio;
+    const double J = (rb->m0 + 4 * rb->m1) * rb->R * rb->R / 4 + rb->J1;
+    const double mu_limit = sqrt(2.0) * rb->R * (mp->efficiency * G * kt * 40 / J) / SIM_DEFAULT_G;
+    CHECK(isnan(e->stats.slip_onset_t));
+    CHECK(fabs(mu_limit - 1.06) < 0.005);
+    CHECK_NEAR(mu_at(e, 0), mu_limit, 1e-9);
+    CHECK(SERIES(*e, SIM_LIMITED1)[0] == 1.0);
+    double until = 0;
+    for (size_t j = 0; j < e->samples && SERIES(*e, SIM_LIMITED1)[j] == 1.0; j++)
+        until = SERIES(*e, SIM_T)[j];
+    CHECK(fabs(until - 0.39) < 0.006);
+    const double top = SERIES(*e, SIM_V_XI)[e->samples - 1];
+    CHECK(fabs(first_above(e, SIM_V_XI, 0.9 * top) - 0.57) < 0.005);
+    sim_result free_run = rerun_exact(p, drop_limit);
+    CHECK(free_run.stats.slip_onset_t == 0.0 && fabs(mu_at(&free_run, 0) - 3.5) < 0.05);
+    CHECK_NEAR(SERIES(free_run, SIM_I1)[0], 133, 1e-9);
+    CHECK(fabs(first_above(&free_run, SIM_V_XI, 0.9 * top) - 0.38) < 0.005);
+    sim_result_free(&free_run);
+}
+
 static void presets_hold(void)
 {
     static const char *const files[] = {"70-motor-voltage.json", "71-motor-strafe.json",
-                                        "72-motor-arc.json", "73-motor-slip.json"};
-    for (int f = 0; f < 4; f++) {
+                                        "72-motor-arc.json",    "73-motor-slip.json",
+                                        "74-battery-sag.json",  "75-current-limit-grip.json"};
+    for (int f = 0; f < 6; f++) {
         preset_run p;
         if (load_preset(files[f], &p) != 0) {
             CHECK(0);
@@ -544,6 +618,10 @@ static void presets_hold(void)
             for (size_t j = 0; SERIES(*ex, SIM_T)[j] < 2.5; j++)
                 CHECK(mu_at(ex, j) <= 0.7);
         }
+        if (f == 4)
+            battery_preset_figures(&p);
+        if (f == 5)
+            limit_preset_figures(&p);
         divergence_free(&d);
         free_preset(&p);
     }
