@@ -437,8 +437,11 @@ static void drive_rates(const solve_ctx *s, const double u[4], const double *y,
     }
     if (s->mode != SIM_DRIVE_COMMAND)
         return;
-    for (int i = 0; i < 4; i++)
+    for (int i = 0; i < 4; i++) {
         ydot[b + X_Z + i] = o->dz[i];
+        if (is_discrete(s->drive)) /* the held voltages change only at updates */
+            ydot[held_index(s->model) + i] = 0.0;
+    }
     const double psi = s->drive->field_frame ? 0.0 : y[b + X_CMD + 2];
     const double cp = cos(psi), sp = sin(psi);
     ydot[b + X_CMD] = u[0] * cp - u[1] * sp; /* (14) for the commanded pose */

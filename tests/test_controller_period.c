@@ -18,13 +18,8 @@
  *     For kp = 3.5 and T = 20 ms, p = -0.87: the error changes sign every
  *     period (a 25 Hz oscillation), while the continuous loop with the same
  *     kp is first order, eps(t) = eps_0 exp(-t (1 + kp/(k_e G)) / tau),
- *     and never changes sign.  The approximate model has one more mode,
- *     the slip mode (1,1,-1,-1) of inertia J1 alone (tau_s = J1/(c k_e G)
- *     = 5.9 ms): there a = 0.034 and p = -14.9, so that model's discrete loop
- *     is unstable and any round-off in the mode grows until the voltages
- *     saturate; the test shows that instead (constraint_residual > 1 rad/s).
- *     The non-holonomic variant has the mode too, but its equations keep a
- *     symmetric start exactly symmetric, so nothing seeds it.
+ *     and never changes sign.  All three models follow this (translation
+ *     excites none of their differences).
  *  3. Approach to the continuous loop.  With delta = w_d - w_c, the
  *     difference of the discrete and continuous runs, and the saturating
  *     controller law U(w) = sat(ff + kp (w_ref - w)) (decreasing in w):
@@ -110,19 +105,12 @@ static void discrete_loop_closed_form(void)
     for (int m = 0; m < DYN_MODEL_COUNT; m++) {
         sim_request req = forward_request(v, v0, kp, 0, T, 40 * T, 401);
         sim_result res = run_or_die(&req, (dyn_model)m);
-        if (m == DYN_APPROXIMATE) {
-            /* its slip mode (1,1,-1,-1) has the inertia J1 alone: a ~ 0 and
-             * p ~ -kp/(k_e G) = -15 there, so round-off grows 15x per update
-             * until the voltages saturate (docs/models.md) */
-            CHECK(max_abs(SERIES(res, SIM_CONSTRAINT_RESIDUAL), res.samples) > 1.0);
-        } else {
-            double err = 0;
-            for (int k = 0; k <= 40; k++)
-                err = fmax(err, fabs(SERIES(res, SIM_W2)[10 * k] - (wref + eps0 * pow(p, k))));
-            /* rtol 1e-10 on ~4 rad/s: 1e-9 absolute leaves a factor > 1000 */
-            CHECK(err <= 1e-9 * 4);
-            CHECK((SERIES(res, SIM_W1)[10] - wref) * (SERIES(res, SIM_W1)[20] - wref) < 0);
-        }
+        double err = 0;
+        for (int k = 0; k <= 40; k++)
+            err = fmax(err, fabs(SERIES(res, SIM_W2)[10 * k] - (wref + eps0 * pow(p, k))));
+        /* rtol 1e-10 on ~4 rad/s: 1e-9 absolute leaves a factor > 1000 */
+        CHECK(err <= 1e-9 * 4);
+        CHECK((SERIES(res, SIM_W1)[10] - wref) * (SERIES(res, SIM_W1)[20] - wref) < 0);
         sim_result_free(&res);
         sim_request_free(&req);
 
