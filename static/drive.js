@@ -27,6 +27,13 @@ export const MOTOR = [
 ];
 const CONTROLLER = [['kp', 'V s/rad', 0.5, 'kp, proportional gain'], ['ki', 'V/rad', 5, 'ki, integral gain']];
 const BATTERY = ['battery_voltage', 'V', 12, 'battery voltage'];
+// drive.battery (WPILib's BatterySim defaults) and drive.current_limit (empty: none)
+const BATTERY_FIELDS = [['nominal_voltage', 'V', 12, 'battery nominal voltage'],
+  ['resistance', 'Ω', 0.02, 'battery internal resistance'], ['wiring_resistance', 'Ω', 0, 'wiring resistance']];
+const LIMIT_FIELDS = [['stator', 'A', '', 'stator current limit'], ['supply', 'A', '', 'supply current limit']];
+const PERIOD = ['period', 's, empty: continuous', '', 'control period'];
+// An optional box: undefined when empty, else the number (or NaN, kept as a problem).
+const optional = (el) => (el.value.trim() === '' ? undefined : num(el));
 const FRICTION = [['mu', '', 0.7, 'μ, tyre friction coefficient'], ['g', 'm/s²', 9.81, 'g, gravity']];
 
 // ---------- the form ----------
@@ -39,6 +46,9 @@ function showKind() {
   $('motor-panel').hidden = kind === 'torques';
   $('voltage-panel').hidden = kind !== 'voltage';
   $('command-panel').hidden = kind !== 'command';
+  $('battery-fields').hidden = !$('battery-on').checked;
+  // a real battery sets the bus; the command's ideal battery voltage is then not used
+  $('battery-voltage').closest('label').style.display = $('battery-on').checked ? 'none' : '';
 }
 
 // R, k_t, k_e from the constants (README "Motors"), and what they mean for
@@ -96,6 +106,12 @@ export function initDriveForm() {
   for (const [k, unit, def, help] of CONTROLLER)
     $('controller-fields').appendChild(numberInput(`drive.command.controller.${k}`, def, help, unit, `controller-${k}`));
   $('controller-fields').appendChild(numberInput(`drive.command.${BATTERY[0]}`, BATTERY[2], BATTERY[3], BATTERY[1], 'battery-voltage'));
+  $('controller-fields').appendChild(numberInput(`drive.command.controller.${PERIOD[0]}`, PERIOD[2], PERIOD[3], PERIOD[1], 'controller-period'));
+  for (const [k, unit, def, help] of BATTERY_FIELDS)
+    $('battery-fields').appendChild(numberInput(`drive.battery.${k}`, def, help, unit, `battery-${k.replace('_', '-')}`));
+  for (const [k, unit, def, help] of LIMIT_FIELDS)
+    $('limit-fields').appendChild(numberInput(`drive.current_limit.${k}`, def, help, unit, `limit-${k}`));
+  $('battery-on').addEventListener('change', showKind);
   $('controller-feedforward').checked = true;
   for (const [k, unit, def, help] of FRICTION)
     $('friction-fields').appendChild(numberInput(`friction.${k}`, def, help, unit, `friction-${k}`));
@@ -120,20 +136,45 @@ export function readDrive(req) {
     const motor = {};
     for (const [k] of MOTOR) motor[k] = num(fieldEl(`drive.motor.${k}`));
     req.drive = { motor };
+    readSupply(req.drive);
     if (kind === 'voltage') {
       req.drive.voltage = readProfile(PROFILES['drive.voltage']);
     } else {
       const controller = {};
       for (const [k] of CONTROLLER) controller[k] = num(fieldEl(`drive.command.controller.${k}`));
       controller.feedforward = $('controller-feedforward').checked;
-      req.drive.command = { twist: readProfile(PROFILES['drive.command.twist']), controller,
-        battery_voltage: num(fieldEl('drive.command.battery_voltage')) };
+      const period = optional(fieldEl('drive.command.controller.period'));
+      if (period !== undefined) controller.period = period;
+      req.drive.command = { twist: readProfile(PROFILES['drive.command.twist']), controller };
+      if ($('twist-frame').value === 'field') req.drive.command.frame = 'field';
+      if (!req.drive.battery) req.drive.command.battery_voltage = num(fieldEl('drive.command.battery_voltage'));
     }
   }
   if ($('friction-on').checked) {
     req.friction = {};
     for (const [k] of FRICTION) req.friction[k] = num(fieldEl(`friction.${k}`));
   }
+}
+
+// drive.battery and drive.current_limit from the form, when set.
+function readSupply(drive) {
+  if ($('battery-on').checked) {
+    drive.battery = {};
+    for (const [k] of BATTERY_FIELDS) drive.battery[k] = num(fieldEl(`drive.battery.${k}`));
+  }
+  const limit = {};
+  for (const [k] of LIMIT_FIELDS) {
+    const v = optional(fieldEl(`drive.current_limit.${k}`));
+    if (v !== undefined) limit[k] = v;
+  }
+  if (Object.keys(limit).length) drive.current_limit = limit;
+}
+
+function fillSupply(d) {
+  const b = (d && d.battery) || null, lim = (d && d.current_limit) || {};
+  $('battery-on').checked = !!b;
+  for (const [k, , def] of BATTERY_FIELDS) fieldEl(`drive.battery.${k}`).value = b && b[k] !== undefined ? b[k] : def;
+  for (const [k] of LIMIT_FIELDS) fieldEl(`drive.current_limit.${k}`).value = lim[k] !== undefined ? lim[k] : '';
 }
 
 // Fills the drive part of the form from a request (torques or drive,
@@ -144,6 +185,9 @@ export function fillDrive(req) {
   const given = (v, fallback = '') => (v !== undefined ? v : fallback);
   $('drive-kind').value = d ? (d.command ? 'command' : 'voltage') : 'torques';
   if (req.torques) renderProfile(PROFILES.torques, req.torques);
+  fillSupply(d);
+  $('twist-frame').value = d && d.command && d.command.frame === 'field' ? 'field' : 'body';
+  fieldEl('drive.command.controller.period').value = given(d && d.command && d.command.controller && d.command.controller.period);
   if (d) {
     const motor = d.motor || {};
     for (const [k] of MOTOR) fieldEl(`drive.motor.${k}`).value = given(motor[k], k === 'efficiency' ? 1 : '');
@@ -154,7 +198,7 @@ export function fillDrive(req) {
       renderProfile(PROFILES['drive.command.twist'], c.twist || empty(PROFILES['drive.command.twist']));
       for (const [k] of CONTROLLER) fieldEl(`drive.command.controller.${k}`).value = given(ctl[k]);
       $('controller-feedforward').checked = !!ctl.feedforward;
-      fieldEl('drive.command.battery_voltage').value = given(c.battery_voltage);
+      fieldEl('drive.command.battery_voltage').value = given(c.battery_voltage, d.battery ? BATTERY[2] : '');
     }
   }
   const f = req.friction;
@@ -178,8 +222,10 @@ export function compactDrive(req, out) {
 
 // The drive's fields a shared link may carry, as the API's request has them.
 export const DRIVE_LINK_FIELDS = {
-  drive: ['motor', 'voltage', 'command'], 'drive.motor': MOTOR.map(([k]) => k),
-  'drive.command': ['twist', 'controller', 'battery_voltage'], 'drive.command.controller': ['kp', 'ki', 'feedforward'],
+  drive: ['motor', 'voltage', 'command', 'battery', 'current_limit'], 'drive.motor': MOTOR.map(([k]) => k),
+  'drive.battery': BATTERY_FIELDS.map(([k]) => k), 'drive.current_limit': LIMIT_FIELDS.map(([k]) => k),
+  'drive.command': ['twist', 'controller', 'battery_voltage', 'frame'],
+  'drive.command.controller': ['kp', 'ki', 'feedforward', 'period'],
   friction: FRICTION.map(([k]) => k),
 };
 
@@ -189,8 +235,12 @@ export function humanDriveField(field) {
   let m;
   if ((m = /^drive\.motor\.(\w+)$/.exec(field))) { const r = MOTOR.find(([k]) => k === m[1]); return r ? `the motor's ${r[3]}` : null; }
   if ((m = /^drive\.command\.controller\.(\w+)$/.exec(field)))
-    return { kp: 'the controller\'s kp (proportional gain)', ki: 'the controller\'s ki (integral gain)', feedforward: 'feedforward' }[m[1]] || null;
+    return { kp: 'the controller\'s kp (proportional gain)', ki: 'the controller\'s ki (integral gain)', feedforward: 'feedforward',
+      period: 'the controller\'s control period' }[m[1]] || null;
   if (field === 'drive.command.battery_voltage') return 'the battery voltage';
+  if ((m = /^drive\.battery\.(\w+)$/.exec(field))) { const r = BATTERY_FIELDS.find(([k]) => k === m[1]); return r ? `the ${r[3]}` : null; }
+  if ((m = /^drive\.current_limit\.(\w+)$/.exec(field))) { const r = LIMIT_FIELDS.find(([k]) => k === m[1]); return r ? `the ${r[3]}` : null; }
+  if (field === 'drive.command.frame') return 'the frame of the commanded velocity';
   if ((m = /^friction\.(\w+)$/.exec(field))) { const r = FRICTION.find(([k]) => k === m[1]); return r ? r[3] : null; }
   if (field === 'drive.command.twist') return 'the commanded velocity';
   if (field === 'drive.voltage') return 'the voltage profile';
@@ -227,8 +277,13 @@ export function describeDrive(req) {
     if (d.command) {
       const c = d.command.controller;
       rows.push(['Command [v_ξ, v_η, ω]', profile(d.command.twist, '(m/s, m/s, rad/s)')]);
-      rows.push(['Controller', `kp ${c.kp} V s/rad, ki ${c.ki} V/rad, feedforward ${c.feedforward ? 'on' : 'off'}, battery ${d.command.battery_voltage} V`]);
+      const supply = d.battery ? 'the battery below' : `battery ${d.command.battery_voltage} V`;
+      const period = c.period !== undefined ? `, discrete every ${c.period} s` : ', continuous';
+      rows.push(['Controller', `kp ${c.kp} V s/rad, ki ${c.ki} V/rad, feedforward ${c.feedforward ? 'on' : 'off'}${period}, ${supply}`]);
+      if (d.command.frame === 'field') rows.push(['Command frame', 'field axes, turned by the heading']);
     }
+    if (d.battery) rows.push(['Battery', BATTERY_FIELDS.map(([k, unit, def, help]) => `${help} ${d.battery[k] === undefined ? def : d.battery[k]} ${unit}`).join(', ')]);
+    if (d.current_limit) rows.push(['Current limit', LIMIT_FIELDS.filter(([k]) => d.current_limit[k] !== undefined).map(([k, unit, , help]) => `${help} ${d.current_limit[k]} ${unit}`).join(', ')]);
   }
   if (req.friction) rows.push(['Grip check', `μ = ${req.friction.mu}, g = ${req.friction.g === undefined ? 9.81 : req.friction.g} m/s²`]);
   return rows;
@@ -259,6 +314,16 @@ const DRIVE_PLOTS = [
     note: 'Electrical energy ∫ Σ V<sub>i</sub> I<sub>i</sub> dt = kinetic energy change T − T(0), with T from (29), ' +
       '+ copper loss ∫ Σ R I<sub>i</sub>² dt + other loss (the free current and the efficiency). Starting from rest, ' +
       'much of the battery\'s energy heats the windings.' },
+  { id: 'plot-bus', aria: 'Battery bus voltage and current', has: (s) => 'V_bus' in s,
+    title: 'Battery: bus voltage V_bus (solid) and current I_battery / 10 (dashed)', y: 'V, A/10', traces: busTraces,
+    note: 'V<sub>bus</sub> = V<sub>nom</sub> − R·I<sub>battery</sub>, with I<sub>battery</sub> the sum of what the four ' +
+      'controllers draw, solved with the motors at every instant. Stalled motors draw the most: with all four at full duty ' +
+      'the bus is V<sub>nom</sub> / (1 + 4R / R<sub>motor</sub>). A motor never gets more than the bus.' },
+  { id: 'plot-limit', aria: 'Wheels held back by the current limit', has: (s) => 'current_limited1' in s,
+    title: 'Current limit: wheels held back', y: 'wheels', traces: limitTraces,
+    note: 'How many of the four controllers are lowering their duty cycle to keep to the current limit. While a limit ' +
+      'holds, a stator-limited motor gives a constant torque: the robot accelerates steadily instead of lurching, and the ' +
+      'tyres need less grip.' },
   { id: 'plot-wref', aria: 'Wheel speeds against their targets', has: (s) => 'w_ref1' in s,
     title: 'Wheel speeds w and targets w_ref', y: 'rad/s', traces: trackingTraces,
     note: 'The targets w<sub>ref</sub> come from the commanded velocity through the exact rolling constraints (11), the ' +
@@ -298,6 +363,22 @@ function energyTraces(runs, names) {
       copper_loss: s.copper_loss, other_loss: s.other_loss };
     return Object.keys(TERM_DASH).map((k, j) => compact(`${LABEL[m]} ${TERM_LABEL[k]}`, m, s.t, y[k], j === 0, TERM_DASH[k], 2));
   }).concat(styleKey(Object.values(TERM_LABEL), Object.values(TERM_DASH)));
+}
+
+function busTraces(runs, names) {
+  return names.flatMap((m) => {
+    const s = runs[m].series;
+    return [compact(`${LABEL[m]} V_bus`, m, s.t, s.V_bus, true, 'solid', 2),
+      compact(`${LABEL[m]} I_battery/10`, m, s.t, s.I_battery.map((v) => v / 10), false, 'dash', 1.6)];
+  });
+}
+
+function limitTraces(runs, names) {
+  return names.map((m) => {
+    const s = runs[m].series;
+    const n = s.t.map((_, j) => [1, 2, 3, 4].reduce((a, i) => a + s[`current_limited${i}`][j], 0));
+    return line(LABEL[m], m, s.t, n, { line: { color: COLOR[m], shape: 'hv', width: 2 } });
+  });
 }
 
 function trackingTraces(runs, names) {
