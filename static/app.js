@@ -15,6 +15,7 @@ import { retryDelay } from './api.js';
 import { buildStaticFields } from './form.js';
 import { PROFILES, renderProfile, watchProfileType } from './profiles.js';
 import { initDriveForm } from './drive.js';
+import { initCharacterize } from './characterize.js';
 import { runScenario, markStale } from './compare.js';
 import { initAnimation } from './animation.js';
 import { initSharing } from './sharing.js';
@@ -40,6 +41,7 @@ async function init() {
   watchProfileType(PROFILES.torques);
   renderProfile(PROFILES.torques, { type: 'constant', values: [0.05, 0.25, -0.05, 0.2] });
   initDriveForm();
+  initCharacterize();
   $('scenario').addEventListener('input', () => markStale('These plots show the previous run: the form was edited since. Press Run to update them.'));
   $('scenario').addEventListener('submit', (e) => { e.preventDefault(); app.presetId = null; runScenario(); });
   initAnimation();

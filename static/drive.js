@@ -278,7 +278,7 @@ export function describeDrive(req) {
       const c = d.command.controller;
       rows.push(['Command [v_ξ, v_η, ω]', profile(d.command.twist, '(m/s, m/s, rad/s)')]);
       const supply = d.battery ? 'the battery below' : `battery ${d.command.battery_voltage} V`;
-      const period = c.period !== undefined ? `, discrete every ${c.period} s` : ', continuous';
+      const period = c.period !== undefined ? `, discrete every ${c.period} s` : '';
       rows.push(['Controller', `kp ${c.kp} V s/rad, ki ${c.ki} V/rad, feedforward ${c.feedforward ? 'on' : 'off'}${period}, ${supply}`]);
       if (d.command.frame === 'field') rows.push(['Command frame', 'field axes, turned by the heading']);
     }

@@ -85,7 +85,9 @@ test('each motor preset draws its voltages, currents, energy terms, tracking and
     if (muLine) assert.deepEqual(muLine.y, [p.request.friction.mu, p.request.friction.mu]);
     // each drive plot says what to look for
     const notes = await page.$$eval('#results .drive-fig .plot', (ps) => ps.map((d) => document.getElementById(d.getAttribute('aria-describedby')).textContent));
-    assert.equal(notes.length, command ? 6 : 4, `${p.id}: drive plots`);
+    // a battery adds the bus plot, a current limit the limit plot (team.test.mjs checks them)
+    const extra = (p.request.drive.battery ? 1 : 0) + (p.request.drive.current_limit ? 1 : 0);
+    assert.equal(notes.length, (command ? 6 : 4) + extra, `${p.id}: drive plots`);
     for (const t of notes) assert.match(t, /^What to look for: /);
   }
   // back to a torque preset: the drive plots and the motor form go away

@@ -107,3 +107,38 @@ test('battery and limit plots on a phone and a laptop: no horizontal scroll, not
     await context.close();
   }
 });
+
+test('the feedforward constants: the table is the reply, kV forward is k_e G / R_w, and the sentence matches the spread', async () => {
+  const { page } = await openPage();
+  await waitDone(page);
+  await loadPreset(page, 'battery-sag');
+  await page.click('#char-details summary');
+  await page.click('#char-run');
+  await page.waitForFunction(() => window.mecanumApp.characterization, null, { timeout: 60000 });
+  const reply = await page.evaluate(() => window.mecanumApp.characterization);
+  const { request } = await state(page);
+  // the closed form of test_characterize.c from the form's own motor and robot
+  const m = request.drive.motor, R = m.nominal_voltage / m.stall_current;
+  const ke = (m.nominal_voltage - R * m.free_current) / m.free_speed;
+  const kV = ke * m.gear_ratio / request.robot.R;
+  for (const name of Object.keys(reply.models))
+    assert.ok(Math.abs(reply.models[name].forward.kV - kV) < 1e-4 * kV, `${name}: kV ${reply.models[name].forward.kV} against ${kV}`);
+  const cells = await page.$$eval('.char-table tbody tr', (rs) => rs.map((r) => [...r.cells].map((c) => c.textContent)));
+  assert.equal(cells.length, 3 * Object.keys(reply.models).length);
+  assert.equal(cells[0][3], `${reply.models.exact.forward.kV.toPrecision(5)} V s/m`);
+  const said = await page.textContent('#char-status');
+  let worst = 0;
+  for (const d of ['forward', 'strafe', 'rotation'])
+    for (const k of ['kV', 'kA']) {
+      const v = Object.values(reply.models).map((r) => r[d][k]);
+      worst = Math.max(worst, (Math.max(...v) - Math.min(...v)) / Math.max(...v.map(Math.abs)));
+    }
+  assert.ok(worst < 1e-6, `the models agree here: ${worst}`);
+  assert.match(said, new RegExp(`differ by at most ${(100 * worst).toPrecision(2).replace('.', '\\.')} %`));
+  for (const [w, h] of [[390, 844], [1280, 720]]) {
+    await page.setViewportSize({ width: w, height: h });
+    const width = await page.evaluate(() => ({ doc: document.documentElement.scrollWidth, view: document.documentElement.clientWidth }));
+    assert.ok(width.doc <= width.view, `${w}px: the page is ${width.doc} px wide`);
+    await page.locator('#char-details').screenshot({ path: join(ARTIFACTS, `team-characterize-${w}.png`) });
+  }
+});
