@@ -135,10 +135,19 @@ test('the feedforward constants: the table is the reply, kV forward is k_e G / R
     }
   assert.ok(worst < 1e-6, `the models agree here: ${worst}`);
   assert.match(said, new RegExp(`differ by at most ${(100 * worst).toPrecision(2).replace('.', '\\.')} %`));
+  // on a phone and a laptop, each opened at its width: the table scrolls in its own box
   for (const [w, h] of [[390, 844], [1280, 720]]) {
-    await page.setViewportSize({ width: w, height: h });
-    const width = await page.evaluate(() => ({ doc: document.documentElement.scrollWidth, view: document.documentElement.clientWidth }));
+    const context = await browser.newContext({ viewport: { width: w, height: h } });
+    const p2 = await context.newPage();
+    await p2.goto(`http://127.0.0.1:${port}/`);
+    await waitDone(p2);
+    await loadPreset(p2, 'battery-sag');
+    await p2.click('#char-details summary');
+    await p2.click('#char-run');
+    await p2.waitForFunction(() => window.mecanumApp.characterization, null, { timeout: 60000 });
+    const width = await p2.evaluate(() => ({ doc: document.documentElement.scrollWidth, view: document.documentElement.clientWidth }));
     assert.ok(width.doc <= width.view, `${w}px: the page is ${width.doc} px wide`);
-    await page.locator('#char-details').screenshot({ path: join(ARTIFACTS, `team-characterize-${w}.png`) });
+    await p2.locator('#char-details').screenshot({ path: join(ARTIFACTS, `team-characterize-${w}.png`) });
+    await context.close();
   }
 });
