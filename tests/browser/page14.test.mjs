@@ -183,7 +183,9 @@ async function waitStatus(page, re, timeout = 60000) {
 }
 
 test('two requests queued behind a long one each say their own place, not the queue length', async () => {
-  const [srv, p1] = await startServer(['--workers', '1']);
+  // --preempt 0: with one worker, a waiting request would otherwise run at
+  // the long job's next yield point, and nothing would wait in the queue
+  const [srv, p1] = await startServer(['--workers', '1', '--preempt', '0']);
   const base = `http://127.0.0.1:${p1}`;
   const until = (name, want) => awaitMetric(p1, name, (v) => v >= want);
   const pages = [];
