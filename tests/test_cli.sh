@@ -38,6 +38,24 @@ cmp=$(printf '%s' "$valid" | "$cli" compare --csv)
 chr=$("$cli" characterize "$(dirname "$cases")/../examples/characterize.json") && ok || bad "characterize failed"
 case "$chr" in '{"models":{"exact":{"forward":{"kS":'*'"rotation":{"kS":'*'"approximate":{'*) ok ;; *) bad "characterize output: ${chr:0:120}" ;; esac
 
+# drive.battery through the CLI, every model: at t = 0 all four motors are
+# at stall at full duty, so each is its resistance R = V_nom / I_stall in
+# series with the battery's and the wiring's R_b, four such branches in
+# parallel: V_bus = V_nom / (1 + 4 R_b / R) (issue 27's closed form, here
+# 12 / (1 + 4 * 0.025 * 133 / 12) = 5.6917 V), computed by awk, not the model.
+battery='{"models": ["exact", "approximate", "approximate_nonholonomic"], "t_end": 0.5, "samples": 11, "robot": {"m0": 50, "m1": 1, "R": 0.0762, "rho": 0.26, "l": 0.27,
+ "J0": 4.71, "J1": 0.0029, "J2": 0.00166}, "drive": {"motor": {"nominal_voltage": 12, "stall_torque": 2.425,
+ "stall_current": 133, "free_current": 2.7, "free_speed": 556.06, "gear_ratio": 10.71}, "battery":
+ {"nominal_voltage": 12, "resistance": 0.02, "wiring_resistance": 0.005},
+ "voltage": {"type": "constant", "values": [12, 12, 12, 12]}}}'
+bat=$(printf '%s' "$battery" | "$cli" compare --csv) && ok || bad "battery compare failed"
+stalls=$(printf '%s\n' "$bat" | awk -F, '
+  NR == 1 { for (i = 1; i <= NF; i++) col[$i] = i; next }
+  $col["t"] == 0 { want = 12 / (1 + 4 * 0.025 * 133 / 12); d = $col["V_bus"] - want
+                   if (d < 0) d = -d; if (d <= 1e-9 * 12) n++ }
+  END { print n + 0 }')
+[ "$stalls" = 3 ] && ok || bad "V_bus at stall is not V_nom / (1 + 4 R_b / R) in all three models ($stalls of 3)"
+
 # solver failure on valid input: exit 1 with the solver's reason
 err=$(printf '%s' '{"t_end": 10, "solver": {"max_steps": 10}, "torques": {"type": "constant", "values": [0.05,0.25,-0.05,0.2]}}' | "$cli" simulate 2>&1 >/dev/null)
 rc=$?
