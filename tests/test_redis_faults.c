@@ -37,6 +37,7 @@
 #include "check.h"
 #include "http_client.h"
 #include "redis_harness.h"
+#include "sanitizer.h"
 
 static const char *binary;
 static char redis_arg[64];
@@ -619,6 +620,68 @@ static void test_auth(void)
     waitpid(pid, NULL, 0);
 }
 
+/* ---- a job's heavy points hold every worker (issue 23, item 3) ---- */
+
+/* two points of ~1.3 s of solver work each, unloaded (a 1 kHz sine caps the
+ * step), against a student's simulate of a few ms on another address */
+#define HEAVY_POINTS "{\"base\":{\"t_end\":90,\"samples\":3,\"torques\":{\"type\":\"sine\"," \
+    "\"amplitude\":[0.1,0.1,0.1,0.1],\"frequency\":[1000,1000,1000,1000]}}," \
+    "\"parameters\":[{\"path\":\"/initial/omega\",\"values\":[0.5,0.6,0.7,0.8]}]}"
+#define LIGHT_RUN "{" TQ ",\"t_end\":1,\"samples\":11}"
+
+/* A light run takes milliseconds and a step chunk of a heavy point less;
+ * without the yield the student waited for a point's end (over a second). */
+#define STUDENT_LIMIT_S (TEST_UNDER_SANITIZER ? 1.0 : 0.5)
+
+static void test_heavy_points_yield(void)
+{
+    enum { TRIES = 3 };
+    test_server s;
+    const char *more[] = {"--workers", "2", NULL}; /* after spawn_with's 1: the last one counts */
+    CHECK(spawn_with(&s, redis_arg, more) == 0);
+    char req[1024], reply[4096];
+    const int n = snprintf(req, sizeof req,
+                           "POST /api/v1/sweep HTTP/1.1\r\nHost: x\r\nPrefer: respond-async\r\nContent-Type: "
+                           "application/json\r\nConnection: close\r\nContent-Length: %zu\r\n\r\n%s",
+                           strlen(HEAVY_POINTS), HEAVY_POINTS);
+    const int fd = raw_connect("127.0.0.50", s.port);
+    CHECK(fd >= 0 && raw_send_all(fd, req, (size_t)n) == 0 && raw_read_reply(fd, 60, reply, sizeof reply) == 202);
+    if (fd >= 0)
+        close(fd);
+    const char *b = strstr(reply, "\r\n\r\n");
+    cJSON *j = b ? cJSON_Parse(b + 4) : NULL;
+    const cJSON *id = cJSON_GetObjectItemCaseSensitive(j, "id");
+    CHECK(cJSON_IsString(id));
+    CHECK(http_metric_await_at_least(s.port, "mecanum_workers_busy", 2, 30) >= 2);
+    int served = 0;
+    double worst = 0;
+    for (int k = 0; k < TRIES; k++) {
+        const double t0 = http_mono_s();
+        char head[512];
+        static char got[1 << 16];
+        const int m = snprintf(head, sizeof head, "POST /api/v1/simulate HTTP/1.1\r\nHost: x\r\nContent-Type: "
+                               "application/json\r\nContent-Length: %zu\r\n\r\n%s", strlen(LIGHT_RUN), LIGHT_RUN);
+        const int sfd = raw_connect("127.0.0.51", s.port);
+        const int st = sfd >= 0 && raw_send_all(sfd, head, (size_t)m) == 0 ? raw_read_reply(sfd, 30, got, sizeof got) : 0;
+        const double secs = http_mono_s() - t0;
+        served += st == 200 && secs < STUDENT_LIMIT_S;
+        worst = secs > worst ? secs : worst;
+        if (sfd >= 0)
+            close(sfd);
+    }
+    const long preempted = http_metric(s.port, "mecanum_pool_preemptions_total");
+    const long busy = http_metric(s.port, "mecanum_workers_busy");
+    printf("# heavy points: a job of 4 ~1.3 s points from 127.0.0.50 on 2 workers; student on 127.0.0.51 served "
+           "%d of %d within %.1f s, slowest %.3f s; %ld preemptions, %ld workers busy\n",
+           served, TRIES, STUDENT_LIMIT_S, worst, preempted, busy);
+    CHECK(served == TRIES);
+    CHECK(preempted >= TRIES);
+    CHECK(busy == 2); /* the points still ran meanwhile: the student did not wait for their end */
+    CHECK(delete_from("127.0.0.50", s.port, cJSON_IsString(id) ? id->valuestring : "") < 300);
+    cJSON_Delete(j);
+    CHECK(server_terminate(&s) == 0);
+}
+
 int main(int argc, char **argv)
 {
     if (argc < 2) {
@@ -644,6 +707,7 @@ int main(int argc, char **argv)
     RUN("killed", test_killed_mid_submission());
     RUN("healthz", test_healthz_during_submission(victims[0]));
     RUN("rolling", test_rolling_restart());
+    RUN("heavy", test_heavy_points_yield());
     redis_harness_done();
     curl_global_cleanup();
     return check_summary("test_redis_faults");

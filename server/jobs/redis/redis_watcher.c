@@ -58,6 +58,8 @@ static rjob *rjob_load(redis_jobs *r, const char *id)
             j->ended = 1;
         } else {
             j->sw.cancel = &j->cancel;
+            j->sw.yield = pool_yield; /* a job's points cannot hold every worker (pool.h) */
+            j->sw.yield_ctx = r->workers;
         }
     }
     freeReplyObject(h);
