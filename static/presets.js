@@ -34,6 +34,9 @@ const narrow = () => window.matchMedia('(max-width: 800px)').matches;
 async function tapPreset(p, button) {
   const line = $('preset-progress');
   line.textContent = narrow() ? `Running “${p.title}”… the results appear below.` : '';
+  // the list of presets is taller than a phone's screen: the line under it
+  // is brought to the middle of the screen, so the tap is answered in view
+  if (narrow()) line.scrollIntoView({ block: 'center' });
   await selectPreset(p, button);
   line.textContent = '';
   if (narrow() && app.shownPresetId === p.id) $('robot-view').closest('figure').scrollIntoView({ block: 'start' });

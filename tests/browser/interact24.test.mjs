@@ -91,13 +91,19 @@ test('on a phone a preset tap shows a progress line in view and scrolls to the f
   await waitDone(page);
   await page.evaluate(() => window.scrollTo(0, 0));
   await clearStatus(page);
-  const inView = (sel) => page.$eval(sel, (el) => { const r = el.getBoundingClientRect(); return r.height > 0 && r.top >= 0 && r.bottom <= innerHeight; });
   await page.click('#presets button[data-preset="figure6"]');
   // the line under the presets says it runs, where the tap was
-  await page.waitForFunction(() => /Running/.test(document.getElementById('preset-progress').textContent) ||
-    /^Done/.test(document.getElementById('status').textContent));
-  const line = await page.textContent('#preset-progress');
-  if (line) assert.ok(await inView('#preset-progress'), 'the progress line is on screen');
+  // text and place read in one evaluation: read apart, the run could end
+  // between them (the line emptied, the page scrolled) and fail the test
+  const seen = await (await page.waitForFunction(() => {
+    const el = document.getElementById('preset-progress');
+    if (/Running/.test(el.textContent)) {
+      const r = el.getBoundingClientRect();
+      return { running: true, inView: r.height > 0 && r.top >= 0 && r.bottom <= innerHeight, top: r.top, bottom: r.bottom };
+    }
+    return /^Done/.test(document.getElementById('status').textContent) ? { running: false } : false;
+  })).jsonValue();
+  if (seen.running) assert.ok(seen.inView, `the progress line is on screen (${seen.top} to ${seen.bottom} of 844)`);
   await waitDone(page);
   await page.waitForFunction(() => document.getElementById('preset-progress').textContent === '');
   const top = await page.$eval('#robot-view', (el) => el.getBoundingClientRect().top);
