@@ -37,26 +37,13 @@
 #include "check.h"
 #include "sim_helpers.h"
 
-static motor_params cim(void)
-{
-    return (motor_params){.nominal_voltage = 12, .stall_torque = 2.425, .stall_current = 133,
-                          .free_current = 2.7, .free_speed = 556.06, .gear_ratio = 10.71,
-                          .efficiency = 1};
-}
-
-static robot_params team_robot(void)
-{
-    return (robot_params){.m0 = 50, .m1 = 1.0, .R = 0.0762, .rho = 0.26, .l = 0.27,
-                          .J0 = 4.71, .J1 = 0.0029, .J2 = 0.00166};
-}
-
 static sim_request forward_request(double v_cmd, double v0, double kp, double ki, double period,
                                    double t_end, size_t samples)
 {
     sim_request r = constant_request(0, 0, 0, 0, t_end, samples, 1e-10);
     r.robot = team_robot();
     r.drive.mode = SIM_DRIVE_COMMAND;
-    r.drive.motor = cim();
+    r.drive.motor = cim(1);
     r.drive.twist.kind = TORQUE_CONSTANT;
     r.drive.twist.constant[0] = v_cmd;
     r.drive.controller = (sim_controller){.kp = kp, .ki = ki, .feedforward = 1, .period = period};
@@ -93,7 +80,7 @@ static void voltage_is_held(void)
 /* 2: eps_k = eps_0 p^k, and the continuous loop's first-order decay. */
 static void discrete_loop_closed_form(void)
 {
-    const motor_params mp = cim();
+    const motor_params mp = cim(1);
     const robot_params rb = team_robot();
     const double R = mp.nominal_voltage / mp.stall_current, kt = mp.stall_torque / mp.stall_current;
     const double ke = (mp.nominal_voltage - R * mp.free_current) / mp.free_speed, G = mp.gear_ratio;
@@ -137,7 +124,7 @@ static void gap_and_bound(const sim_result *d, const sim_result *cont, double kp
                           double *gap, double *bound)
 {
     const robot_params rb = team_robot();
-    const motor_params mp = cim();
+    const motor_params mp = cim(1);
     const double R = mp.nominal_voltage / mp.stall_current;
     const double ke = (mp.nominal_voltage - R * mp.free_current) / mp.free_speed;
     const double J = (rb.m0 + 4 * rb.m1) * rb.R * rb.R / 4 + rb.J1;

@@ -30,19 +30,6 @@
 #include "motor.h"
 #include "sim_helpers.h"
 
-static motor_params cim(double efficiency)
-{
-    return (motor_params){.nominal_voltage = 12, .stall_torque = 2.425, .stall_current = 133,
-                          .free_current = 2.7, .free_speed = 556.06, .gear_ratio = 10.71,
-                          .efficiency = efficiency};
-}
-
-static robot_params team_robot(void)
-{
-    return (robot_params){.m0 = 50, .m1 = 1.0, .R = 0.0762, .rho = 0.26, .l = 0.27,
-                          .J0 = 4.71, .J1 = 0.0029, .J2 = 0.00166};
-}
-
 static sim_request limited_request(motor_params m, double V, double t_end, size_t samples)
 {
     sim_request r = constant_request(0, 0, 0, 0, t_end, samples, 1e-10);

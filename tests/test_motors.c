@@ -51,24 +51,6 @@
 #include "sim_helpers.h"
 #include "sweep.h"
 
-/* FIRST's CIM (FR801-001) data sheet, as tabulated at
- * https://raw.githubusercontent.com/firstwiki/wiki/gh-pages/_tech/mechanical/motors/cim_motor.md
- * (12 V; stall 343.4 oz-in = 21.462 in-lb = 2.425 N m, 133 A; free 5310 rpm
- * = 556.06 rad/s, 2.7 A), behind a 10.71:1 gearbox. */
-static motor_params cim(double efficiency)
-{
-    return (motor_params){.nominal_voltage = 12, .stall_torque = 2.425, .stall_current = 133,
-                          .free_current = 2.7, .free_speed = 556.06, .gear_ratio = 10.71,
-                          .efficiency = efficiency};
-}
-
-/* A team-sized robot (the presets' 50 kg body, 6 inch wheels). */
-static robot_params team_robot(void)
-{
-    return (robot_params){.m0 = 50, .m1 = 1.0, .R = 0.0762, .rho = 0.26, .l = 0.27,
-                          .J0 = 4.71, .J1 = 0.0029, .J2 = 0.00166};
-}
-
 static sim_request voltage_request(motor_params m, const double V[4], double t_end,
                                    size_t samples, double rtol)
 {
