@@ -26,15 +26,14 @@ nothing.
 """
 import json
 import os
-import re
 import select
 import socket
-import subprocess
 import sys
-import tempfile
 import threading
 import time
 import urllib.request
+
+from benchlib import metric, start_server, status_kb
 
 READ_RATE = 64           # bytes/s per static reader
 READERS_PER_ADDR, ADDRS = 250, 4
@@ -44,39 +43,6 @@ SWEEP = {"base": {"t_end": 2, "samples": 100000,
                   "torques": {"type": "constant", "values": [0.05, 0.25, -0.05, 0.2]}},
          "parameters": [{"path": "/robot/m0", "from": 2, "to": 5, "steps": 16}],
          "metric": "final_position"}
-
-
-def status_kb(pid, key):
-    with open(f"/proc/{pid}/status") as f:
-        for line in f:
-            if line.startswith(key + ":"):
-                return int(line.split()[1])
-    return -1
-
-
-def metric(port, name):
-    try:
-        with urllib.request.urlopen(f"http://127.0.0.1:{port}/metrics", timeout=10) as r:
-            text = r.read().decode()
-    except OSError:
-        return -1
-    m = re.search(r"^" + re.escape(name) + r" (\d+)", text, re.M)
-    return int(m.group(1)) if m else -1
-
-
-def start_server(binary, flags, static_dir=None):
-    port_file = tempfile.mktemp(prefix="mecanum-port-")
-    extra = ["--static", static_dir] if static_dir else []
-    proc = subprocess.Popen([binary, "--port", "0", "--port-file", port_file, "--quiet"] + extra + flags,
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    for _ in range(200):
-        if os.path.exists(port_file) and open(port_file).read().strip():
-            port = int(open(port_file).read())
-            os.unlink(port_file)
-            return proc, port
-        time.sleep(0.05)
-    proc.kill()
-    raise SystemExit("server did not start")
 
 
 class Sampler(threading.Thread):

@@ -23,13 +23,13 @@ Bounded: at most 100 client threads, every request times out after 120 s.
 import json
 import os
 import statistics
-import subprocess
 import sys
-import tempfile
 import threading
 import time
 import urllib.error
 import urllib.request
+
+from benchlib import metric, start_server
 
 CLASS = {"models": ["exact", "approximate", "approximate_nonholonomic"],
          "torques": {"type": "constant", "values": [0.05, 0.25, -0.05, 0.2]},
@@ -37,19 +37,6 @@ CLASS = {"models": ["exact", "approximate", "approximate_nonholonomic"],
 LIGHT = {"torques": {"type": "constant", "values": [0.05, 0.25, -0.05, 0.2]},
          "t_end": 4, "samples": 501}
 HEAVY = dict(CLASS, samples=100000)
-
-
-def start(binary, extra):
-    d = tempfile.mkdtemp()
-    pf = os.path.join(d, "port")
-    p = subprocess.Popen([binary, "--port", "0", "--port-file", pf, "--quiet"] + extra,
-                         stderr=subprocess.DEVNULL)
-    for _ in range(500):
-        if os.path.exists(pf) and open(pf).read().strip():
-            return p, int(open(pf).read())
-        time.sleep(0.01)
-    p.kill()
-    raise SystemExit("server did not start")
 
 
 def post(port, path, body, client=None):
@@ -69,21 +56,13 @@ def post(port, path, body, client=None):
         return -1, time.monotonic() - t
 
 
-def metric(port, name):
-    with urllib.request.urlopen(f"http://127.0.0.1:{port}/metrics", timeout=10) as r:
-        for line in r.read().decode().splitlines():
-            if line.startswith(name + " "):
-                return float(line.split()[1])
-    return -1
-
-
 def pct(xs, q):
     xs = sorted(xs)
     return xs[min(len(xs) - 1, int(round(q * (len(xs) - 1))))]
 
 
 def burst(binary):
-    srv, port = start(binary, [])
+    srv, port = start_server(binary, [])
     res = [None] * 100
     go = threading.Event()
 
@@ -108,7 +87,7 @@ def burst(binary):
 
 
 def heavy(binary):
-    srv, port = start(binary, ["--trusted-proxy", "127.0.0.1"])
+    srv, port = start_server(binary, ["--trusted-proxy", "127.0.0.1"])
     idle = statistics.median(post(port, "/api/v1/simulate", LIGHT, "10.0.1.1")[1] for _ in range(10))
     code, service = post(port, "/api/v1/compare", HEAVY, "10.0.0.9")
     heavy_res = [None] * 5
@@ -151,7 +130,7 @@ def vm(pid, key):
 
 def memory(binary):
     """What one 100000-sample 3-model compare reserves against what it costs."""
-    srv, port = start(binary, ["--workers", "1"])
+    srv, port = start_server(binary, ["--workers", "1"])
     base = vm(srv.pid, "VmRSS")
     code, _ = post(port, "/api/v1/compare", HEAVY)
     peak = metric(port, "mecanum_budget_peak_bytes")

@@ -25,51 +25,18 @@ descriptors (raised to the hard limit).  Prints; asserts nothing.
 """
 import multiprocessing
 import os
-import re
 import resource
 import socket
-import subprocess
 import sys
-import tempfile
 import time
 import urllib.request
+
+from benchlib import connect, metrics, start_server
 
 TRIES = 16
 SIM_501 = (b'{"t_end":5,"samples":501,"torques":{"type":"constant",'
            b'"values":[0.05,0.25,-0.05,0.2]}}')
 SMALL = b'{"torques":{"type":"constant","values":[0.05,0.25,-0.05,0.2]},"t_end":1,"samples":11,"model":"exact"}'
-
-
-def metrics(port):
-    try:
-        with urllib.request.urlopen(f"http://127.0.0.1:{port}/metrics", timeout=10) as r:
-            text = r.read().decode()
-    except OSError:
-        return {}
-    return {m.group(1): int(m.group(2)) for m in
-            re.finditer(r"^(mecanum_\w+(?:\{[^}]*\})?) (\d+)$", text, re.M)}
-
-
-def start_server(binary, flags):
-    port_file = tempfile.mktemp(prefix="mecanum-port-")
-    proc = subprocess.Popen([binary, "--port", "0", "--port-file", port_file, "--quiet"] + flags,
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    for _ in range(200):
-        if os.path.exists(port_file) and open(port_file).read().strip():
-            port = int(open(port_file).read())
-            os.unlink(port_file)
-            return proc, port
-        time.sleep(0.05)
-    proc.kill()
-    raise SystemExit("server did not start")
-
-
-def connect(port, source, timeout=5):
-    s = socket.socket()
-    s.settimeout(timeout)
-    s.bind((source, 0))
-    s.connect(("127.0.0.1", port))
-    return s
 
 
 def victim(port, body, timeout=10):

@@ -24,16 +24,13 @@ Bounded: 308 sockets, every wait has a deadline; the server is killed at
 the end.  Prints; asserts nothing.
 """
 import json
-import os
 import re
-import select
-import socket
-import subprocess
 import sys
-import tempfile
 import threading
 import time
 import urllib.request
+
+from benchlib import connect, metrics, start_server, status_kb
 
 READ_RATE = 80 * 1024      # bytes/s per reader (server's --min-rate: 50 KiB/s)
 UPLOAD_RATE = 64 * 1024    # bytes/s per upload
@@ -47,52 +44,12 @@ HEAVY = {"models": ["exact", "approximate", "approximate_nonholonomic"],
 SMALL = b'{"torques":{"type":"constant","values":[0.05,0.25,-0.05,0.2]},"t_end":1,"samples":11}'
 
 
-def status_kb(pid, key):
-    with open(f"/proc/{pid}/status") as f:
-        for line in f:
-            if line.startswith(key + ":"):
-                return int(line.split()[1])
-    return -1
-
-
-def metrics(port):
-    with urllib.request.urlopen(f"http://127.0.0.1:{port}/metrics", timeout=10) as r:
-        text = r.read().decode()
-    out = {}
-    for m in re.finditer(r"^(mecanum_budget_\w+|mecanum_connections_\w+(?:\{[^}]*\})?) (\d+)", text, re.M):
-        out[m.group(1)] = int(m.group(2))
-    return out
-
-
-def start_server(binary, flags):
-    port_file = tempfile.mktemp(prefix="mecanum-port-")
-    proc = subprocess.Popen([binary, "--port", "0", "--port-file", port_file, "--quiet"] + flags,
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    for _ in range(200):
-        if os.path.exists(port_file) and open(port_file).read().strip():
-            port = int(open(port_file).read())
-            os.unlink(port_file)
-            return proc, port
-        time.sleep(0.05)
-    proc.kill()
-    raise SystemExit("server did not start")
-
-
-def connect(port, source, rcvbuf=None):
-    s = socket.socket()
-    if rcvbuf:
-        s.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, rcvbuf)
-    s.bind((source, 0))
-    s.connect(("127.0.0.1", port))
-    return s
-
-
 class Reader:
     """A slow reader: the request, then READ_RATE bytes/s of the reply."""
 
     def __init__(self, port):
         body = json.dumps(HEAVY).encode()
-        self.sock = connect(port, "127.0.0.1", rcvbuf=65536)
+        self.sock = connect(port, "127.0.0.1", timeout=None, rcvbuf=65536)
         self.sock.sendall(b"POST /api/v1/compare HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\n"
                           b"Content-Length: %d\r\n\r\n" % len(body) + body)
         self.sock.setblocking(False)
@@ -129,7 +86,7 @@ class Upload:
     """A slow upload of UPLOAD_BYTES at UPLOAD_RATE."""
 
     def __init__(self, port, source):
-        self.sock = connect(port, source)
+        self.sock = connect(port, source, timeout=None)
         self.sock.sendall(b"POST /api/v1/simulate HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\n"
                           b"Content-Length: %d\r\n\r\n" % UPLOAD_BYTES)
         self.sock.setblocking(False)
