@@ -315,9 +315,11 @@ static int validate_point(sweep *s, int i, size_t v, api_error *err)
         *err = perr;
     else if (k == 0 && base_invalid(s, &perr))
         api_error_set(err, perr.status, perr.code, perr.field, "base: %s", perr.message);
-    else
-        api_error_set(err, 422, perr.code, "parameters", "parameters[%d] = %g: %s", i, s->axis[i][v],
-                      perr.message);
+    else {
+        char field[32];
+        snprintf(field, sizeof field, "parameters[%d]", i);
+        api_error_set(err, 422, perr.code, field, "parameters[%d] = %g: %s", i, s->axis[i][v], perr.message);
+    }
     return -EINVAL;
 }
 

@@ -176,7 +176,7 @@ int main(void)
     CHECK(strcmp(err.code, "limit_exceeded") == 0);
     CHECK(decode("{\"base\":{\"torques\":{\"type\":\"constant\",\"values\":[0,0,0,0]},\"t_end\":1},"
                  "\"parameters\":[{\"path\":\"/robot/m0\",\"values\":[2,-1]}]}", &s, &err) == -22);
-    CHECK(strcmp(err.field, "parameters") == 0 && strstr(err.message, "robot.m0"));
+    CHECK(strcmp(err.field, "parameters[0]") == 0 && strstr(err.message, "robot.m0"));
     /* the trusted decode (a spec this server wrote, read back from Redis)
      * skips exactly that check, and still checks the structure; the bad
      * point then fails when it runs */
