@@ -320,3 +320,26 @@ int raw_request_from(const char *src, int port, const char *method, const char *
         close(fd);
     return status;
 }
+
+int raw_post_tries(const char *src, int port, const char *path, const char *body, int tries, double limit_s,
+                   double timeout_s, double *worst)
+{
+    char reply[1 << 16], head[1024];
+    int served = 0;
+    *worst = 0;
+    for (int k = 0; k < tries; k++) {
+        const double t0 = http_mono_s();
+        const int n = snprintf(head, sizeof head, "POST %s HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\n"
+                               "Content-Length: %zu\r\n\r\n", path, strlen(body));
+        const int fd = raw_connect(src, port);
+        const int st = fd >= 0 && raw_send_all(fd, head, (size_t)n) == 0 && raw_send_all(fd, body, strlen(body)) == 0
+                           ? raw_read_reply(fd, timeout_s, reply, sizeof reply)
+                           : 0;
+        const double secs = http_mono_s() - t0;
+        served += st == 200 && secs < limit_s;
+        *worst = secs > *worst ? secs : *worst;
+        if (fd >= 0)
+            close(fd);
+    }
+    return served;
+}

@@ -69,5 +69,11 @@ int raw_read_reply(int fd, double timeout_s, char *buf, size_t cap);
  * if none), the reply into reply. */
 int raw_request_from(const char *src, int port, const char *method, const char *path, const char *headers,
                      char *reply, size_t cap);
+/* `tries` POSTs of the JSON body to path from src, one connection each,
+ * each answered within timeout_s: how many got 200 within limit_s; the
+ * slowest answer's seconds into *worst.  A light client's view of a
+ * server busy with someone else's work. */
+int raw_post_tries(const char *src, int port, const char *path, const char *body, int tries, double limit_s,
+                   double timeout_s, double *worst);
 
 #endif

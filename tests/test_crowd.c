@@ -300,22 +300,8 @@ static void test_heavy_neighbour(void)
     const int heavy[2] = {heavy_open(s.port), heavy_open(s.port)}; /* 6 models, 2 workers */
     CHECK(heavy[0] >= 0 && heavy[1] >= 0);
     CHECK(http_metric_await_at_least(s.port, "mecanum_workers_busy", 2, 10) >= 2);
-    int served = 0;
-    double worst = 0;
-    char head[512];
-    for (int k = 0; k < TRIES; k++) {
-        int fd = raw_connect("127.0.3.2", s.port);
-        const double t0 = http_mono_s();
-        int n = snprintf(head, sizeof head, "POST /api/v1/simulate HTTP/1.1\r\nHost: x\r\nContent-Type: "
-                         "application/json\r\nContent-Length: %zu\r\n\r\n%s", strlen(LIGHT), LIGHT);
-        static char reply[1 << 16];
-        const int st = fd >= 0 && raw_send_all(fd, head, (size_t)n) == 0 ? raw_read_reply(fd, 30, reply, sizeof reply) : 0;
-        const double secs = http_mono_s() - t0;
-        served += st == 200 && secs < STUDENT_LIMIT_S;
-        worst = secs > worst ? secs : worst;
-        if (fd >= 0)
-            close(fd);
-    }
+    double worst;
+    const int served = raw_post_tries("127.0.3.2", s.port, "/api/v1/simulate", LIGHT, TRIES, STUDENT_LIMIT_S, 30, &worst);
     const long preempted = http_metric(s.port, "mecanum_pool_preemptions_total");
     const long busy = http_metric(s.port, "mecanum_workers_busy");
     printf("# heavy neighbour: 2 compares of 3 ~1.3 s models from 127.0.3.1 on 2 workers; student on 127.0.3.2 "

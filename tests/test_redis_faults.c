@@ -653,22 +653,9 @@ static void test_heavy_points_yield(void)
     const cJSON *id = cJSON_GetObjectItemCaseSensitive(j, "id");
     CHECK(cJSON_IsString(id));
     CHECK(http_metric_await_at_least(s.port, "mecanum_workers_busy", 2, 30) >= 2);
-    int served = 0;
-    double worst = 0;
-    for (int k = 0; k < TRIES; k++) {
-        const double t0 = http_mono_s();
-        char head[512];
-        static char got[1 << 16];
-        const int m = snprintf(head, sizeof head, "POST /api/v1/simulate HTTP/1.1\r\nHost: x\r\nContent-Type: "
-                               "application/json\r\nContent-Length: %zu\r\n\r\n%s", strlen(LIGHT_RUN), LIGHT_RUN);
-        const int sfd = raw_connect("127.0.0.51", s.port);
-        const int st = sfd >= 0 && raw_send_all(sfd, head, (size_t)m) == 0 ? raw_read_reply(sfd, 30, got, sizeof got) : 0;
-        const double secs = http_mono_s() - t0;
-        served += st == 200 && secs < STUDENT_LIMIT_S;
-        worst = secs > worst ? secs : worst;
-        if (sfd >= 0)
-            close(sfd);
-    }
+    double worst;
+    const int served = raw_post_tries("127.0.0.51", s.port, "/api/v1/simulate", LIGHT_RUN, TRIES, STUDENT_LIMIT_S, 30,
+                                      &worst);
     const long preempted = http_metric(s.port, "mecanum_pool_preemptions_total");
     const long busy = http_metric(s.port, "mecanum_workers_busy");
     printf("# heavy points: a job of 4 ~1.3 s points from 127.0.0.50 on 2 workers; student on 127.0.0.51 served "
