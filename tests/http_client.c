@@ -321,6 +321,23 @@ int raw_request_from(const char *src, int port, const char *method, const char *
     return status;
 }
 
+long raw_drain_until_closed(int fd, double timeout_s)
+{
+    char buf[1 << 14];
+    long total = 0;
+    const double until = http_mono_s() + timeout_s;
+    while (http_mono_s() < until) {
+        struct pollfd p = {.fd = fd, .events = POLLIN};
+        if (poll(&p, 1, 100) <= 0)
+            continue;
+        const ssize_t r = recv(fd, buf, sizeof buf, 0);
+        if (r <= 0)
+            return total;
+        total += r;
+    }
+    return -1;
+}
+
 int raw_post_tries(const char *src, int port, const char *path, const char *body, int tries, double limit_s,
                    double timeout_s, double *worst)
 {

@@ -69,6 +69,9 @@ int raw_read_reply(int fd, double timeout_s, char *buf, size_t cap);
  * if none), the reply into reply. */
 int raw_request_from(const char *src, int port, const char *method, const char *path, const char *headers,
                      char *reply, size_t cap);
+/* Reads fd until the server closes it; the bytes read, or -1 if it
+ * stayed open for timeout_s. */
+long raw_drain_until_closed(int fd, double timeout_s);
 /* `tries` POSTs of the JSON body to path from src, one connection each,
  * each answered within timeout_s: how many got 200 within limit_s; the
  * slowest answer's seconds into *worst.  A light client's view of a

@@ -52,25 +52,6 @@ static const char *binary;
 #define DROP_WITHIN_S (WINDOW_S + 1.0)
 #define BLOCK (64 * 1024) /* MHD's copy block of a tracked reply (replies.c) */
 
-/* Reads fd until the server closes it; the bytes read, or -1 if it stayed
- * open for timeout_s. */
-static long drain_until_closed(int fd, double timeout_s)
-{
-    static char buf[1 << 16];
-    long total = 0;
-    const double until = http_mono_s() + timeout_s;
-    while (http_mono_s() < until) {
-        struct pollfd p = {.fd = fd, .events = POLLIN};
-        if (poll(&p, 1, 100) <= 0)
-            continue;
-        ssize_t r = recv(fd, buf, sizeof buf, 0);
-        if (r <= 0)
-            return total;
-        total += r;
-    }
-    return -1;
-}
-
 /* Sends a request on a new connection with a small receive buffer and
  * reads nothing: the reply waits in the server.  The fd, or -1. */
 static int slow_request(int port, const char *method, const char *path, const char *headers, const char *body)
@@ -121,7 +102,7 @@ static void slow_reader_dropped(int port, const char *what, const char *method, 
         held = http_metric_await_at_least(port, USED, held_at_least, 10);
     const long dropped = http_metric_await_at_least(port, CLOSED("slow_download"), before + 1, 10);
     const double took = http_mono_s() - t0;
-    const long got = drain_until_closed(fd, 10);
+    const long got = raw_drain_until_closed(fd, 10);
     const long used = http_metric_await_at_most(port, USED, 0, 10);
     printf("# %s: budget %ld bytes while held (at least %ld expected), dropped %.2f s after its first byte "
            "(within %.1f s), %ld of %ld bytes read, budget %ld after\n", what, held, held_at_least, took,

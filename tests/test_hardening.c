@@ -115,25 +115,6 @@ static int raw_exchange(int port, const char *data, size_t len, double timeout_s
     return status;
 }
 
-/* Reads fd until the server closes it; returns the bytes read, or -1 if
- * it stayed open for timeout_s. */
-static long drain_until_closed(int fd, double timeout_s)
-{
-    static char buf[1 << 16];
-    long total = 0;
-    double until = now_s() + timeout_s;
-    while (now_s() < until) {
-        struct pollfd p = {.fd = fd, .events = POLLIN};
-        if (poll(&p, 1, 100) <= 0)
-            continue;
-        ssize_t r = recv(fd, buf, sizeof buf, 0);
-        if (r <= 0)
-            return total;
-        total += r;
-    }
-    return -1;
-}
-
 /*
  * A client that sends the whole body before reading anything (Python's
  * urllib, Node's fetch, curl without Expect): head, then body_len bytes as
@@ -340,7 +321,7 @@ static void test_battery(int port, const char *cases_path)
     int lfd = raw_connect(NULL, port);
     CHECK(lfd >= 0 && raw_send_all(lfd, longer, strlen(longer)) == 0);
     cases_tried++;
-    CHECK(drain_until_closed(lfd, 30) == 0); /* closed by the server, nothing answered */
+    CHECK(raw_drain_until_closed(lfd, 30) == 0); /* closed by the server, nothing answered */
     close(lfd);
     /* Content-Length that is not a number, or absurd */
     const char *junk = "POST /api/v1/simulate HTTP/1.1\r\nHost: x\r\nContent-Length: 99999999999999999999\r\n\r\n";
@@ -593,7 +574,7 @@ static void test_slowloris(void)
     CHECK(server_spawn(&s, binary, quiet_args) == 0);
     int idle = raw_connect(NULL, s.port);
     double t0 = now_s();
-    long got = drain_until_closed(idle, 30); /* 30 s: a hang detector */
+    long got = raw_drain_until_closed(idle, 30); /* 30 s: a hang detector */
     printf("# silent connection closed by the server after %.1f s (header timeout 1 s)\n", now_s() - t0);
     CHECK(got == 0);
     CHECK(http_metric_await_at_least(s.port, CLOSED("header_timeout"), 1, 10) == 1);
@@ -615,7 +596,7 @@ static void test_per_address_cap(void)
     char reply[4096];
     int st = extra >= 0 && raw_send_all(extra, get, strlen(get)) == 0 ? raw_read_reply(extra, 10, reply, sizeof reply) : 0;
     CHECK(st == 503 && strstr(reply, "\"too_many_connections\"") && strcasestr(reply, "\r\nRetry-After:"));
-    CHECK(drain_until_closed(extra, 10) >= 0); /* and closed after */
+    CHECK(raw_drain_until_closed(extra, 10) >= 0); /* and closed after */
     close(extra);
     CHECK(http_metric(s.port, CLOSED("per_address_limit")) == 1);
     /* Framing that would be refused is refused for the cap first: the
@@ -625,7 +606,7 @@ static void test_per_address_cap(void)
                           "Content-Length: 2\r\nTransfer-Encoding: chunked\r\n\r\n{}";
     st = extra >= 0 && raw_send_all(extra, smuggle, strlen(smuggle)) == 0 ? raw_read_reply(extra, 10, reply, sizeof reply) : 0;
     CHECK(st == 503 && strstr(reply, "\"too_many_connections\""));
-    CHECK(drain_until_closed(extra, 10) >= 0);
+    CHECK(raw_drain_until_closed(extra, 10) >= 0);
     close(extra);
     CHECK(http_metric(s.port, CLOSED("per_address_limit")) == 2);
     still_serving(s.port, "per-address cap"); /* 127.0.0.1 is another address */
@@ -774,7 +755,7 @@ static void test_tail_reader(void)
     CHECK(held > 0);
     long dropped = http_metric_await_at_least(port, CLOSED("slow_download"), before + 1, 10);
     long used = http_metric_await_at_most(port, "mecanum_budget_used_bytes", 0, 10);
-    long rest = drain_until_closed(fd, 10);
+    long rest = raw_drain_until_closed(fd, 10);
     printf("# tail reader: dropped (counter %ld -> %ld), budget %ld bytes after, %ld of %zu bytes arrived "
            "before the close\n", before, dropped, used, rest, length);
     CHECK(dropped == before + 1);
@@ -801,7 +782,7 @@ static void test_slow_transfers(void)
     setsockopt(reader, SOL_SOCKET, SO_RCVBUF, &rcvbuf, sizeof rcvbuf);
     CHECK(reader >= 0 && raw_send_all(reader, post, (size_t)n) == 0);
     long dropped = http_metric_await_at_least(s.port, CLOSED("slow_download"), 1, 10);
-    long got = drain_until_closed(reader, 10);
+    long got = raw_drain_until_closed(reader, 10);
     printf("# slow reader: dropped (counter %ld) after reading %ld of ~40 MB\n", dropped, got);
     CHECK(dropped == 1 && got >= 0 && got < (20L << 20));
     close(reader);
@@ -810,7 +791,7 @@ static void test_slow_transfers(void)
                        "Content-Length: 100000\r\n\r\n{\"t_end\": 1";
     CHECK(uploader >= 0 && raw_send_all(uploader, head, strlen(head)) == 0);
     CHECK(http_metric_await_at_least(s.port, CLOSED("slow_upload"), 1, 10) == 1);
-    CHECK(drain_until_closed(uploader, 10) >= 0);
+    CHECK(raw_drain_until_closed(uploader, 10) >= 0);
     close(uploader);
     still_serving(s.port, "slow transfers");
     CHECK(server_terminate(&s) == 0);
