@@ -34,6 +34,7 @@
 
 #include <math.h>
 #include <stdint.h>
+#include <stdio.h>
 #include <string.h>
 
 #include "../model/invariant.h"
@@ -235,16 +236,18 @@ static const char two_digits[201] =
     "40414243444546474849505152535455565758596061626364656667686970717273747576777879"
     "8081828384858687888990919293949596979899";
 
+/* 10^n for n <= 19. */
+static const uint64_t pow10_table[20] = {
+    1ull, 10ull, 100ull, 1000ull, 10000ull, 100000ull, 1000000ull, 10000000ull,
+    100000000ull, 1000000000ull, 10000000000ull, 100000000000ull, 1000000000000ull,
+    10000000000000ull, 100000000000000ull, 1000000000000000ull, 10000000000000000ull,
+    100000000000000000ull, 1000000000000000000ull, 10000000000000000000ull,
+};
+
 static int digit_count(uint64_t d) /* d >= 1 */
 {
-    static const uint64_t pow10[20] = {
-        1ull, 10ull, 100ull, 1000ull, 10000ull, 100000ull, 1000000ull, 10000000ull,
-        100000000ull, 1000000000ull, 10000000000ull, 100000000000ull, 1000000000000ull,
-        10000000000000ull, 100000000000000ull, 1000000000000000ull, 10000000000000000ull,
-        100000000000000000ull, 1000000000000000000ull, 10000000000000000000ull,
-    };
     const int t = (64 - __builtin_clzll(d)) * 1233 >> 12; /* ~ bits x log10 2 */
-    return t + (d >= pow10[t]);
+    return t + (d >= pow10_table[t]);
 }
 
 /* Exactly 8 digits of v < 10^8 (leading zeros kept) at p, two at a time
@@ -334,7 +337,40 @@ static char *put_decimal(char *p, decimal dec)
     return p + n + 1;
 }
 
-int dtoa_shortest(char *dst, double v)
+/* Whether v > 0, whose shortest decimal is exactly the midpoint between two
+ * `digits`-digit decimals (the lower one's digits are `lower`), rounds up.
+ * The shortest decimal does not say on which side of it v lies, so ask the
+ * C library's exact conversion (glibc's printf: correctly rounded, ties to
+ * even).  Rare: only decimals of exactly digits + 1 digits ending in 5. */
+static int tie_rounds_up(double v, int digits, uint64_t lower)
+{
+    char text[64];
+    snprintf(text, sizeof text, "%.*e", digits - 1, v);
+    uint64_t got = 0;
+    for (const char *c = text; *c && *c != 'e'; c++) /* skips the point, whatever the locale */
+        if (*c >= '0' && *c <= '9')
+            got = got * 10 + (uint64_t)(*c - '0');
+    return got != lower;
+}
+
+/* dec (the shortest decimal of v > 0) rounded to `digits` significant digits
+ * as v itself would round: if R held a (digits+1)-digit midpoint strictly
+ * between v and dec, that midpoint would be a decimal in R at most as long
+ * as dec and nearer to v, which Schubfach's choice excludes; so only a dec
+ * that is itself the midpoint needs v's exact value. */
+static decimal rounded(decimal dec, int digits, double v)
+{
+    const int n = digit_count(dec.digits);
+    if (n <= digits)
+        return dec;
+    const uint64_t unit = pow10_table[n - digits];
+    const uint64_t q = dec.digits / unit, r = dec.digits % unit;
+    const int up = r > unit / 2 || (r == unit / 2 && tie_rounds_up(v, digits, q));
+    return without_trailing_zeros(q + (uint64_t)up, dec.exp10 + n - digits); /* q >= 1 */
+}
+
+/* The text of v with at most `digits` (1..17) significant digits. */
+static int to_text(char *dst, double v, int digits)
 {
     uint64_t bits;
     memcpy(&bits, &v, sizeof bits);
@@ -359,5 +395,27 @@ int dtoa_shortest(char *dst, double v)
         dec = without_trailing_zeros(c >> -q, 0);
     else
         dec = shortest_decimal(c, q);
+    if (digits < 17) /* the shortest decimal never has more than 17 */
+        dec = rounded(dec, digits, fabs(v));
     return (int)(put_decimal(p, dec) - dst);
+}
+
+int dtoa_shortest(char *dst, double v)
+{
+    return to_text(dst, v, 17);
+}
+
+int dtoa_digits(char *dst, double v, int digits)
+{
+    MS_INVARIANT(digits >= 0 && digits <= 17);
+    return to_text(dst, v, digits >= 1 && digits <= 17 ? digits : 17);
+}
+
+int dtoa_maxlen(int digits)
+{
+    /* "-d.ddde-308" is digits + 7; an integer below 10^16 with its zeros and
+     * sign, "-1000000000000000", is 17; "-0.000ddd" is digits + 6 */
+    if (digits < 1 || digits > 17)
+        return DTOA_MAXLEN;
+    return digits + 7 > 17 ? digits + 7 : 17;
 }

@@ -44,6 +44,16 @@ extern "C" {
  * and returns its length, <= DTOA_MAXLEN. */
 int dtoa_shortest(char *dst, double v);
 
+/* The text of v with at most `digits` (1..17) significant digits: the
+ * shortest one (above) if it has that few, else v rounded to `digits`
+ * digits as its exact binary value rounds (ties to even), trailing zeros
+ * dropped; in the notation above ("0.1235", "1.2e-7", "1000").  Either way
+ * it reads back within half a unit of v's digits-th digit.  Returns the
+ * length, <= dtoa_maxlen(digits).  digits 0 (or 17) is dtoa_shortest. */
+int dtoa_digits(char *dst, double v, int digits);
+/* Longest text dtoa_digits writes with `digits` (0: DTOA_MAXLEN). */
+int dtoa_maxlen(int digits);
+
 #ifdef __cplusplus
 }
 #endif

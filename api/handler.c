@@ -71,7 +71,7 @@ int api_encode(const api_request *req, const sim_result *results, api_format for
         return -ENOMEM;
     int rc;
     if (format == API_CSV)
-        rc = req->kind == API_SIMULATE ? api_write_simulate_csv(&b, &results[0])
+        rc = req->kind == API_SIMULATE ? api_write_simulate_csv(&b, req, &results[0])
                                        : api_write_compare_csv(&b, req, results);
     else
         rc = req->kind == API_SIMULATE ? api_write_simulate_json(&b, req, &results[0])

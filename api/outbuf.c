@@ -133,19 +133,26 @@ void outbuf_doubles(outbuf *b, const double *v, size_t n, char sep, int csv)
 
 void outbuf_doubles_strided(outbuf *b, const double *v, size_t stride, size_t n, char sep, int csv)
 {
+    outbuf_doubles_digits(b, v, stride, n, sep, csv, 0);
+}
+
+void outbuf_doubles_digits(outbuf *b, const double *v, size_t stride, size_t n, char sep, int csv,
+                           int digits)
+{
     /* one reservation for the worst case, then straight into the buffer;
-     * + DTOA_BUFSIZE: the scratch dtoa_shortest may use after the last number */
-    if (n == 0 || outbuf_reserve(b, n * (DTOA_MAXLEN + 1) + DTOA_BUFSIZE) != 0)
+     * + DTOA_BUFSIZE: the scratch dtoa_digits may use after the last number */
+    const int maxlen = dtoa_maxlen(digits);
+    if (n == 0 || outbuf_reserve(b, n * (size_t)(maxlen + 1) + DTOA_BUFSIZE) != 0)
         return;
     char *p = b->data + b->len;
     for (size_t i = 0; i < n; i++, v += stride) {
         if (i)
             *p++ = sep;
         if (isfinite(*v)) {
-            const int len = dtoa_shortest(p, *v);
+            const int len = dtoa_digits(p, *v, digits);
             /* the reservation holds only if every number keeps to the bound */
-            MS_INVARIANT(len <= DTOA_MAXLEN);
-            if (len > DTOA_MAXLEN) {
+            MS_INVARIANT(len <= maxlen);
+            if (len > maxlen) {
                 b->failed = 1;
                 return;
             }

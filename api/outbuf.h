@@ -47,6 +47,9 @@ void outbuf_double(outbuf *b, double v, int csv);
 void outbuf_doubles(outbuf *b, const double *v, size_t n, char sep, int csv);
 /* The same for v[0], v[stride], ..., v[(n - 1) stride] (a CSV row). */
 void outbuf_doubles_strided(outbuf *b, const double *v, size_t stride, size_t n, char sep, int csv);
+/* The same with at most `digits` significant digits (dtoa_digits; 0: shortest). */
+void outbuf_doubles_digits(outbuf *b, const double *v, size_t stride, size_t n, char sep, int csv,
+                           int digits);
 int outbuf_failed(const outbuf *b);
 /* NUL-terminates, returns the data (caller bulk_free()s it), and resets *b. NULL if failed. */
 char *outbuf_steal(outbuf *b, size_t *len);

@@ -743,13 +743,61 @@ static int decode_models(dec *d, const cJSON *root, api_kind kind, api_request *
     return 0;
 }
 
-int api_request_decode_tree(const cJSON *root, api_kind kind, const api_limits *lim,
-                            api_request *out, api_error *err)
+/* output.series: distinct names of reply series, in any order. */
+static int decode_output_series(dec *d, const cJSON *arr, api_output *o)
+{
+    if (!cJSON_IsArray(arr))
+        return fail(d, "invalid_type", "output.series", "%s must be an array of series names, not %s",
+                    type_name(arr));
+    char f[40];
+    size_t i = 0;
+    o->select = 1;
+    for (const cJSON *c = arr->child; c; c = c->next, i++) {
+        index_path(f, sizeof f, "output.series", i);
+        const char *name = NULL;
+        sim_series s;
+        int rc = string(d, c, f, &name);
+        if (rc)
+            return rc;
+        if (api_output_series_named(name, &s) != 0)
+            return fail(d, "invalid_value", f, "%s is not the name of a series (see the reply's units)%s", "");
+        if (o->series >> s & 1u)
+            return fail(d, "invalid_value", f, "%s repeats a series already listed%s", "");
+        o->series |= (uint64_t)1 << s;
+    }
+    return 0;
+}
+
+static int decode_output(dec *d, const cJSON *obj, api_kind kind, api_output *o)
+{
+    static const char *const keys_simulate[] = {"series", "digits", NULL};
+    static const char *const keys_compare[] = {"series", "divergence", "digits", NULL};
+    int rc = section(d, obj, "output", kind == API_SIMULATE ? keys_simulate : keys_compare);
+    const cJSON *it;
+    if (!rc && (it = member(obj, "series")))
+        rc = decode_output_series(d, it, o);
+    if (!rc && (it = member(obj, "divergence"))) {
+        if (!cJSON_IsBool(it))
+            return fail(d, "invalid_type", "output.divergence", "%s must be true or false, not %s",
+                        type_name(it));
+        o->no_divergence = cJSON_IsFalse(it);
+    }
+    if (!rc && (it = member(obj, "digits"))) {
+        double v = 0.0;
+        rc = integer(d, it, "output.digits", 1, 17, "invalid_value", &v);
+        if (!rc)
+            o->digits = (int)v;
+    }
+    return rc;
+}
+
+static int decode_tree(const cJSON *root, api_kind kind, const api_limits *lim, int with_output,
+                       api_request *out, api_error *err)
 {
     static const char *const keys_simulate[] = {"model", "robot", "torques", "drive", "friction",
-                                                "initial", "t_end", "samples", "solver", NULL};
+                                                "initial", "t_end", "samples", "solver", "output", NULL};
     static const char *const keys_compare[] = {"models", "robot", "torques", "drive", "friction",
-                                               "initial", "t_end", "samples", "solver", NULL};
+                                               "initial", "t_end", "samples", "solver", "output", NULL};
     dec d = {.err = err, .lim = lim};
     memset(out, 0, sizeof *out);
     out->kind = kind;
@@ -759,10 +807,15 @@ int api_request_decode_tree(const cJSON *root, api_kind kind, const api_limits *
 
     if (!cJSON_IsObject(root))
         return fail(&d, "invalid_type", "", "the %s must be a JSON object, not %s", type_name(root));
+    const cJSON *it = member(root, "output");
+    if (it && !with_output)
+        return fail(&d, "unknown_field", "output",
+                    "%s selects the series of a simulate or compare reply; there are none here%s", "");
     int rc = check_keys(&d, root, "", kind == API_SIMULATE ? keys_simulate : keys_compare);
+    if (!rc && it)
+        rc = decode_output(&d, it, kind, &out->output);
     if (!rc)
         rc = decode_models(&d, root, kind, out);
-    const cJSON *it;
     if (!rc && (it = member(root, "robot")))
         rc = decode_robot(&d, it, &out->sim.robot);
     if (!rc) {
@@ -802,6 +855,12 @@ int api_request_decode_tree(const cJSON *root, api_kind kind, const api_limits *
     return rc ? rc : check_controller_updates(&d, &out->sim);
 }
 
+int api_request_decode_tree(const cJSON *root, api_kind kind, const api_limits *lim,
+                            api_request *out, api_error *err)
+{
+    return decode_tree(root, kind, lim, 0, out, err);
+}
+
 int api_request_decode(const char *body, size_t len, api_kind kind, const api_limits *lim,
                        api_request *out, api_error *err)
 {
@@ -825,7 +884,7 @@ int api_request_decode(const char *body, size_t len, api_kind kind, const api_li
     if (rc != 0)
         return rc;
     sim_request_free(&out->sim);
-    rc = api_request_decode_tree(root, kind, lim, out, err);
+    rc = decode_tree(root, kind, lim, 1, out, err);
     cJSON_Delete(root);
     return rc;
 }

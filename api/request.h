@@ -2,7 +2,7 @@
  * request.h - JSON request bodies to model requests.
  *
  * One body shape serves the CLI and the server (see docs/api.md, "Request"):
- *   {"model"|"models", "robot", "torques", "initial", "t_end", "samples", "solver"}
+ *   {"model"|"models", "robot", "torques", "initial", "t_end", "samples", "solver", "output"}
  * Decoding is strict: unknown fields, duplicate keys, wrong types, non-finite
  * or out-of-range numbers are rejected with an api_error naming the field in
  * dotted/indexed form (e.g. "torques.values[2][1]").
@@ -30,6 +30,7 @@
 #include "../model/dynamics.h"
 #include "../model/simulate.h"
 #include "api_error.h"
+#include "output.h"
 
 #ifdef __cplusplus
 extern "C" {
@@ -56,6 +57,7 @@ typedef struct api_request {
     int model_count;                    /* 1 for simulate, 2..3 for compare */
     dyn_model models[DYN_MODEL_COUNT];  /* models[0] is the comparison's reference */
     sim_request sim;
+    api_output output; /* the body's `output`; zero (everything, shortest digits) without it */
 } api_request;
 
 /*
@@ -66,7 +68,10 @@ typedef struct api_request {
 int api_request_decode(const char *body, size_t len, api_kind kind, const api_limits *lim,
                        api_request *out, api_error *err);
 
-/* Same, from an already parsed tree (used by sweeps). */
+/* Same, from an already parsed tree (used by sweeps, presets and
+ * characterisations), except that `output` is refused (422 unknown_field
+ * naming "output"): what it selects is a reply's series, which these have
+ * not. */
 int api_request_decode_tree(const cJSON *root, api_kind kind, const api_limits *lim,
                             api_request *out, api_error *err);
 

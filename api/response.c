@@ -10,34 +10,39 @@
 
 #include "dtoa.h"
 
-/* Longest number we write plus a separator. */
-#define NUMBER_BOUND (DTOA_MAXLEN + 1)
-
-size_t api_result_json_bound(const sim_request *req, dyn_model m, size_t samples)
+/* Bytes one run's series take in JSON under *o: its selected series'
+ * numbers + separators, per-series name/brackets/scratch; and its units. */
+static size_t run_series_bound(const api_request *req, dyn_model m)
 {
     sim_series layout[SIM_SERIES_COUNT];
-    size_t series = (size_t)sim_series_layout(req, m, layout);
-    /* numbers + separators, per-series name/brackets/scratch, the rest */
-    return series * (samples * NUMBER_BOUND + DTOA_BUFSIZE + 64) + 4096;
+    int idx[SIM_SERIES_COUNT];
+    const int count = sim_series_layout(&req->sim, m, layout);
+    const size_t series = (size_t)api_output_pick(&req->output, layout, count, idx);
+    const size_t number = (size_t)dtoa_maxlen(req->output.digits) + 1;
+    return series * (req->sim.samples * number + DTOA_BUFSIZE + 64);
 }
 
 size_t api_response_bound(const api_request *req)
 {
     const size_t n = req->sim.samples;
+    const size_t number = (size_t)dtoa_maxlen(req->output.digits) + 1;
     size_t total = 4096;
     for (int i = 0; i < req->model_count; i++) {
-        /* JSON run, or CSV rows: the same numbers plus a model name per row */
-        total += api_result_json_bound(&req->sim, req->models[i], n) + n * 32;
-        if (i > 0) /* divergence: two arrays */
-            total += 2 * (n * NUMBER_BOUND + DTOA_BUFSIZE + 64) + 512;
+        /* JSON run (the rest of it: 4096), or CSV rows: the same numbers plus a
+         * model name per row */
+        total += run_series_bound(req, req->models[i]) + 4096 + n * 32;
+        if (i > 0 && !req->output.no_divergence) /* divergence: two arrays */
+            total += 2 * (n * number + DTOA_BUFSIZE + 64);
+        if (i > 0) /* its four scalars */
+            total += 512;
     }
     return total;
 }
 
-static void write_array(outbuf *b, const double *v, size_t n)
+static void write_array(outbuf *b, const double *v, size_t n, int digits)
 {
     outbuf_putc(b, '[');
-    outbuf_doubles(b, v, n, ',', 0);
+    outbuf_doubles_digits(b, v, 1, n, ',', 0, digits);
     outbuf_putc(b, ']');
 }
 
@@ -54,21 +59,24 @@ static void write_robot(outbuf *b, const robot_params *p)
 
 static void write_run(outbuf *b, const api_request *req, const sim_result *r)
 {
-    /* api_response_bound counted req->sim.samples numbers per series */
+    /* api_response_bound counted req->sim.samples numbers per selected series */
     MS_INVARIANT(r->samples == req->sim.samples);
+    int idx[SIM_SERIES_COUNT];
+    const int picked = api_output_pick(&req->output, r->series, r->series_count, idx);
     outbuf_puts(b, "{\"model\":");
     outbuf_json_string(b, dyn_model_name(r->model));
     outbuf_puts(b, ",\"robot\":");
     write_robot(b, &r->robot);
     outbuf_puts(b, ",\"series\":{");
-    for (int k = 0; k < r->series_count; k++) {
-        outbuf_printf(b, "%s\"%s\":", k ? "," : "", sim_series_name(r->series[k]));
-        write_array(b, r->data + (size_t)k * r->samples, r->samples);
+    for (int j = 0; j < picked; j++) {
+        const int k = idx[j];
+        outbuf_printf(b, "%s\"%s\":", j ? "," : "", sim_series_name(r->series[k]));
+        write_array(b, r->data + (size_t)k * r->samples, r->samples, req->output.digits);
     }
     outbuf_puts(b, "},\"units\":{");
-    for (int k = 0; k < r->series_count; k++)
-        outbuf_printf(b, "%s\"%s\":\"%s\"", k ? "," : "", sim_series_name(r->series[k]),
-                      sim_series_unit(r->series[k]));
+    for (int j = 0; j < picked; j++)
+        outbuf_printf(b, "%s\"%s\":\"%s\"", j ? "," : "", sim_series_name(r->series[idx[j]]),
+                      sim_series_unit(r->series[idx[j]]));
     const sim_stats *st = &r->stats;
     outbuf_printf(b, "},\"stats\":{\"method\":\"%s\",\"rtol\":", sim_method_name(st->method));
     outbuf_double(b, st->rtol, 0); /* the shortest form: 1e-12, not 9.9999999999999998e-13 */
@@ -115,11 +123,15 @@ int api_write_compare_json(outbuf *b, const api_request *req, const sim_result *
         if (rc != 0)
             return rc;
         MS_INVARIANT(d.samples == req->sim.samples);
-        outbuf_printf(b, "%s\"%s\":{\"position\":", i > 1 ? "," : "", dyn_model_name(req->models[i]));
-        write_array(b, d.position, d.samples);
-        outbuf_puts(b, ",\"heading\":");
-        write_array(b, d.heading, d.samples);
-        outbuf_puts(b, ",\"max_position\":");
+        outbuf_printf(b, "%s\"%s\":{", i > 1 ? "," : "", dyn_model_name(req->models[i]));
+        if (!req->output.no_divergence) {
+            outbuf_puts(b, "\"position\":");
+            write_array(b, d.position, d.samples, req->output.digits);
+            outbuf_puts(b, ",\"heading\":");
+            write_array(b, d.heading, d.samples, req->output.digits);
+            outbuf_putc(b, ',');
+        }
+        outbuf_puts(b, "\"max_position\":");
         outbuf_double(b, d.max_position, 0);
         outbuf_puts(b, ",\"final_position\":");
         outbuf_double(b, d.final_position, 0);
@@ -134,38 +146,51 @@ int api_write_compare_json(outbuf *b, const api_request *req, const sim_result *
     return finish(b);
 }
 
-/* One row per sample: [model,] the series' j-th values (stride `samples`
- * through the series blocks), empty cells up to `columns`. */
-static void csv_rows(outbuf *b, const sim_result *r, const char *model_column, int columns)
+/* One row per sample: [model,] the picked series' j-th values (stride
+ * `samples` through the series blocks), empty cells up to `columns`. */
+static void csv_rows(outbuf *b, const api_output *o, const sim_result *r, const char *model_column,
+                     int columns)
 {
-    MS_INVARIANT(r->series_count <= columns);
+    int idx[SIM_SERIES_COUNT];
+    const int picked = api_output_pick(o, r->series, r->series_count, idx);
+    MS_INVARIANT(picked <= columns);
     const size_t name = model_column ? strlen(model_column) : 0;
     for (size_t j = 0; j < r->samples; j++) {
         if (model_column) {
             outbuf_append(b, model_column, name);
             outbuf_putc(b, ',');
         }
-        outbuf_doubles_strided(b, r->data + j, r->samples, (size_t)r->series_count, ',', 1);
-        for (int s = r->series_count; s < columns; s++)
+        if (!o->select) /* every series: one call per row */
+            outbuf_doubles_digits(b, r->data + j, r->samples, (size_t)r->series_count, ',', 1, o->digits);
+        for (int s = 0; o->select && s < picked; s++) {
+            if (s)
+                outbuf_putc(b, ',');
+            outbuf_doubles_digits(b, r->data + (size_t)idx[s] * r->samples + j, 0, 1, ',', 1, o->digits);
+        }
+        for (int s = picked; s < columns; s++)
             outbuf_putc(b, ',');
         outbuf_putc(b, '\n');
     }
 }
 
-/* The names of r's series; the other runs of the request have a prefix of them. */
-static void csv_header(outbuf *b, int with_model, const sim_result *r)
+/* The names of r's picked series; the other runs of the request have a
+ * prefix of them (their layouts are prefixes of r's, picked alike). */
+static int csv_header(outbuf *b, const api_output *o, int with_model, const sim_result *r)
 {
+    int idx[SIM_SERIES_COUNT];
+    const int picked = api_output_pick(o, r->series, r->series_count, idx);
     if (with_model)
         outbuf_puts(b, "model,");
-    for (int k = 0; k < r->series_count; k++)
-        outbuf_printf(b, "%s%s", k ? "," : "", sim_series_name(r->series[k]));
+    for (int s = 0; s < picked; s++)
+        outbuf_printf(b, "%s%s", s ? "," : "", sim_series_name(r->series[idx[s]]));
     outbuf_putc(b, '\n');
+    return picked;
 }
 
-int api_write_simulate_csv(outbuf *b, const sim_result *r)
+int api_write_simulate_csv(outbuf *b, const api_request *req, const sim_result *r)
 {
-    csv_header(b, 0, r);
-    csv_rows(b, r, NULL, r->series_count);
+    const int columns = csv_header(b, &req->output, 0, r);
+    csv_rows(b, &req->output, r, NULL, columns);
     return finish(b);
 }
 
@@ -175,13 +200,12 @@ int api_write_compare_csv(outbuf *b, const api_request *req, const sim_result *r
     for (int i = 1; i < req->model_count; i++)
         if (runs[i].series_count > runs[widest].series_count)
             widest = i;
-    const int columns = runs[widest].series_count;
-    csv_header(b, 1, &runs[widest]);
+    const int columns = csv_header(b, &req->output, 1, &runs[widest]);
     for (int i = 0; i < req->model_count; i++) {
         MS_INVARIANT(runs[i].samples == req->sim.samples); /* as the bound assumed */
-        for (int k = 0; k < runs[i].series_count; k++) /* a prefix of the header */
+        for (int k = 0; k < runs[i].series_count; k++) /* a prefix of the widest layout */
             MS_INVARIANT(runs[i].series[k] == runs[widest].series[k]);
-        csv_rows(b, &runs[i], dyn_model_name(req->models[i]), columns);
+        csv_rows(b, &req->output, &runs[i], dyn_model_name(req->models[i]), columns);
     }
     return finish(b);
 }

@@ -526,7 +526,8 @@ static void writers_use_the_formatter(void)
     for (int k = 0; k < SIM_SERIES_COMMON; k++)
         memcpy(r.data + (size_t)k * N, v, sizeof v);
     outbuf_init(&b, 0);
-    CHECK(api_write_simulate_csv(&b, &r) == 0);
+    const api_request everything = {.kind = API_SIMULATE}; /* zero output: every series, shortest */
+    CHECK(api_write_simulate_csv(&b, &everything, &r) == 0);
     s = outbuf_steal(&b, NULL);
     char want[4096] = "";
     for (int j = 0; j < N; j++)
