@@ -14,6 +14,7 @@ import { showResults } from './results.js';
 import { runErrors } from './run_errors.js';
 import { showPrintScenario } from './print.js';
 import { clearCopied } from './copy_request.js';
+import { outputFor } from './output_select.js';
 
 // Plots that no longer show the form's scenario say so.
 export function markStale(why) {
@@ -61,7 +62,7 @@ export async function runScenario() {
   $('run').disabled = true;
   try {
     const [path, body] = endpointFor(req);
-    const sent = { path, body: toJSON(body) };
+    const sent = { path, body: toJSON({ ...body, output: outputFor(req) }) }; // only the series the page reads
     const resp = await post(path, sent.body);
     if (!resp.ok) {
       const e = await errorOf(resp);

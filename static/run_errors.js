@@ -40,7 +40,8 @@ export async function runErrors(req, result) {
   if (runs.length < 2 || runs.some((r) => r.stats.method !== runs[0].stats.method)) return null;
   const n = runs[0].series.t.length, d = stride(n), st = runs[0].stats;
   const loose = { ...req, samples: (n - 1) / d + 1,
-    solver: { ...(req.solver || {}), method: st.method, rtol: Math.min(1e-2, LOOSEN * st.rtol), atol: Math.min(1, LOOSEN * st.atol) } };
+    solver: { ...(req.solver || {}), method: st.method, rtol: Math.min(1e-2, LOOSEN * st.rtol), atol: Math.min(1, LOOSEN * st.atol) },
+    output: { series: ['t', 'x', 'y', 'psi'], divergence: false } }; // what runError reads, every digit
   try {
     const resp = await post('/api/v1/compare', toJSON(loose), undefined, () => {});
     if (!resp.ok) return null;

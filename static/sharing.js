@@ -8,6 +8,7 @@ import { MODELS } from './models.js';
 import { setStatus } from './status.js';
 import { download } from './download.js';
 import { exportName, apiVersion, csvHeader } from './provenance.js';
+import { exactReply } from './output_select.js';
 
 // The unit of each series column (the API's, docs/api.md); mu_required is a ratio.
 const UNIT = { t: 's', x: 'm', y: 'm', psi: 'rad', v_xi: 'm/s', v_eta: 'm/s', omega: 'rad/s', kinetic_energy: 'J', work: 'J',
@@ -15,8 +16,9 @@ const UNIT = { t: 's', x: 'm', y: 'm', psi: 'rad', v_xi: 'm/s', v_eta: 'm/s', om
   tracking_error: 'm' };
 const unitOf = (c) => UNIT[c] || { w: 'rad/s', M: 'N m', F: 'N', V: 'V', I: 'A', w_ref: 'rad/s', mu_required: '1' }[c.replace(/[1-4]$/, '')] || '';
 
-// The CSV of the run shown, from the reply the page holds (no second
-// request): the server's ?format=csv layout (one row per model and sample,
+// The CSV of the run shown, from its exact reply (the one the page holds
+// carries only the series the page reads: output_select.js asks again for
+// the rest): the server's ?format=csv layout (one row per model and sample,
 // the union of the models' columns, empty where a model has none), with a
 // "# units:" line before the column names.
 export function csvOf(result) {
@@ -33,12 +35,13 @@ export function csvOf(result) {
 
 async function downloadCsv() {
   if (!app.shownRequest || !app.response) { setStatus('Run a scenario first.', 'error'); return; }
-  download(exportName('csv'), new Blob([await csvHeader(), csvOf(app.response)], { type: 'text/csv' }));
+  const full = await exactReply(app.shownSent, app.response);
+  download(exportName('csv'), new Blob([await csvHeader(), csvOf(full)], { type: 'text/csv' }));
 }
 
 async function downloadJson() {
   if (!app.response) { setStatus('Run a scenario first.', 'error'); return; }
-  const doc = { generator: await apiVersion(), link: app.shownLink, request: app.shownRequest, response: app.response };
+  const doc = { generator: await apiVersion(), link: app.shownLink, request: app.shownRequest, response: await exactReply(app.shownSent, app.response) };
   download(exportName('json'), new Blob([JSON.stringify(doc)], { type: 'application/json' }));
 }
 
