@@ -204,12 +204,14 @@ const CLAUSES = [
 const sentences = (text) => text.replace(/^What to look for:\s*/, '').split(/(?<=\.)\s+(?=[A-Zψ(])/).filter(Boolean);
 
 async function shownTexts(page) {
-  return page.evaluate(() => ({
+  return page.evaluate(async () => ({
     notes: ['plot-path-note', 'plot-xy-note', 'plot-psi-note', 'plot-wheels-note', 'plot-divergence-note'].map((id) => [id, document.getElementById(id).textContent]),
     slip: document.getElementById('slip-note').textContent,
     explain: document.querySelector('#results .explain').textContent.replace(/\s+/g, ' '),
     description: document.getElementById('preset-description').textContent,
-    req: window.mecanumApp.shownRequest, res: window.mecanumApp.response,
+    // the exact reply: the page holds only the series it reads (output_select.js), this test reads v_xi, v_eta too
+    req: window.mecanumApp.shownRequest,
+    res: await (await import('/output_select.js')).exactReply(window.mecanumApp.shownSent, window.mecanumApp.response),
   }));
 }
 
