@@ -22,8 +22,8 @@ import json
 import os
 import subprocess
 import sys
-import tempfile
-import time
+
+from benchlib import start_server
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(HERE)
@@ -35,21 +35,6 @@ SHOWN = (["t", "x", "y", "psi"] + [f"w{i}" for i in W] + ["kinetic_energy", "wor
          + [f"current_limited{i}" for i in W] + [f"F{i}" for i in W] + [f"mu_required{i}" for i in W])
 PRESETS = ["10-figure4", "20-figure6", "70-motor-voltage", "74-battery-sag"]
 DIGITS = [6, 8, 9, 10]
-
-
-def start(binary):
-    port_file = tempfile.mktemp(prefix="bytes_port_")
-    proc = subprocess.Popen([binary, "--port", "0", "--port-file", port_file, "--quiet", "--workers", "2",
-                             "--static", os.path.join(ROOT, "static")], stderr=subprocess.DEVNULL)
-    t0 = time.monotonic()
-    while not (os.path.exists(port_file) and os.path.getsize(port_file) > 0):
-        if proc.poll() is not None or time.monotonic() - t0 > 30:
-            raise SystemExit(f"{binary} did not start")
-        time.sleep(0.01)
-    with open(port_file) as f:
-        port = int(f.read().strip())
-    os.unlink(port_file)
-    return proc, port
 
 
 def post(port, body):
@@ -90,7 +75,7 @@ def main():
     if len(sys.argv) < 2:
         raise SystemExit(__doc__)
     presets = sys.argv[2] if len(sys.argv) > 2 else os.path.join(ROOT, "presets")
-    proc, port = start(sys.argv[1])
+    proc, port = start_server(sys.argv[1], ["--workers", "2"], os.path.join(ROOT, "static"))
     try:
         with open("/proc/loadavg") as f:
             print(f"load average: {f.read().split()[0]}; bytes are gzip'd reply bodies (headers not counted)")
