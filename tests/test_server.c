@@ -143,7 +143,7 @@ static void test_endpoints(int port)
             free(body);
         }
     }
-    CHECK(examples == 6);
+    CHECK(examples == 7); /* 2 simulate, 3 compare (one with output), 2 sweep */
     cJSON_Delete(j);
     http_reply_free(&r);
 
