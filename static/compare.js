@@ -62,7 +62,7 @@ export async function runScenario() {
   $('run').disabled = true;
   try {
     const [path, body] = endpointFor(req);
-    const sent = { path, body: toJSON({ ...body, output: outputFor(req) }) }; // only the series the page reads
+    const sent = { path, body: toJSON({ ...body, output: outputFor() }) }; // only the series the page reads
     const resp = await post(path, sent.body);
     if (!resp.ok) {
       const e = await errorOf(resp);

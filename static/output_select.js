@@ -5,12 +5,13 @@
 // SHOWN lists every series some part of the page reads from a reply: the
 // plots (results.js, drive.js), the top view (robot_view.js), the notes
 // (run_notes.js, path_shape.js, drive.js's slip note), the accuracy rules
-// (accuracy.js, run_errors.js) and the tests that read app.response.  A
-// name a run does not have (F1 of the approximate models, V1 without a
-// drive) is simply absent from it, so one list serves every scenario.  Not
-// read anywhere: v_xi, v_eta, omega, M1..M4, psi_cmd, battery_energy,
-// battery_loss.  A view that starts reading another series adds it here.
-import { post } from './api.js';
+// (accuracy.js, run_errors.js) and the browser tests that read
+// app.response (notes24.test.mjs, which also reads v_xi and v_eta, asks
+// for the exact reply with exactReply below).  A name a run does not have
+// (F1 of the approximate models, V1 without a drive) is simply absent from
+// it, so one list serves every scenario.  Not read anywhere: v_xi, v_eta,
+// omega, M1..M4, psi_cmd, battery_energy, battery_loss.  A view that
+// starts reading another series adds it here.
 //
 // Digits.  The page's runs keep shortest round-trip digits: the notes
 // and accuracy rules read differences far below a pixel.  path_shape.js
@@ -34,6 +35,8 @@ export const PLOT_PX = 2000;
 export const OFFSET_RATIO = 10;
 export const PLOT_DIGITS = Math.ceil(1 + Math.log10(PLOT_PX * OFFSET_RATIO));
 
+import { post } from './api.js';
+
 const W = [1, 2, 3, 4];
 export const SHOWN = [
   't', 'x', 'y', 'psi', ...W.map((i) => `w${i}`), 'kinetic_energy', 'work', 'constraint_residual',
@@ -44,7 +47,7 @@ export const SHOWN = [
 
 // The `output` for a request the page sends: the series it reads, every
 // digit unless `digits` is given (a reply that is only drawn: PLOT_DIGITS).
-export function outputFor(req, { digits } = {}) {
+export function outputFor({ digits } = {}) {
   const out = { series: SHOWN };
   if (digits) out.digits = digits;
   return out;
