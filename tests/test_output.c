@@ -463,7 +463,30 @@ static void bound_holds(void)
     }
 }
 
-int main(void)
+/* api/openapi.json's SeriesName lists every series the API writes, in order. */
+static void document_names_the_series(const char *path)
+{
+    FILE *f = fopen(path, "rb");
+    CHECK(f != NULL);
+    if (!f)
+        return;
+    static char text[1 << 20];
+    const size_t n = fread(text, 1, sizeof text - 1, f);
+    fclose(f);
+    text[n] = '\0';
+    cJSON *doc = cJSON_Parse(text);
+    const cJSON *names = at(at(doc, "components", "schemas", "SeriesName"), "enum", NULL, NULL);
+    CHECK(cJSON_GetArraySize(names) == SIM_SERIES_COUNT);
+    int k = 0, same = 1;
+    for (const cJSON *c = names ? names->child : NULL; c; c = c->next, k++) {
+        sim_series s;
+        same &= cJSON_IsString(c) && api_output_series_named(c->valuestring, &s) == 0 && s == (sim_series)k;
+    }
+    CHECK(same && k == SIM_SERIES_COUNT);
+    cJSON_Delete(doc);
+}
+
+int main(int argc, char **argv)
 {
     digits_against_oracle();
     default_unchanged(API_COMPARE, THREE FIG4);
@@ -474,5 +497,8 @@ int main(void)
     csv_selection();
     refusals();
     bound_holds();
+    CHECK(argc > 1); /* usage: test_output api/openapi.json */
+    if (argc > 1)
+        document_names_the_series(argv[1]);
     return check_summary("test_output");
 }
