@@ -224,12 +224,43 @@ static void except_and_push_front(tagged *t)
     fq_destroy(q);
 }
 
+static int is_entry(const fq_entry *e, const void *ctx)
+{
+    return e == ctx;
+}
+
+/* fq_remove takes out one waiting entry wherever it is in its client's
+ * FIFO; the others keep their order; a client left with none leaves the
+ * round, and an entry not waiting (popped, or another client's) is not
+ * found. */
+static void removal(tagged *t)
+{
+    char order[128], key[FQ_KEY_MAX + 1];
+    fair_queue *q = fq_create(10);
+    for (int i = 0; i < 3; i++)
+        push(q, &t[i], 'A', i, 10);
+    push(q, &t[3], 'B', 0, 10);
+    CHECK(fq_remove(q, "B", is_entry, &t[1].e) == NULL); /* A's, not B's */
+    CHECK(fq_remove(q, "A", is_entry, &t[1].e) == &t[1].e);
+    CHECK(fq_length(q) == 3 && fq_cost(q) == 30);
+    CHECK(fq_remove(q, "B", is_entry, &t[3].e) == &t[3].e); /* B leaves the round */
+    CHECK(fq_remove(q, "B", is_entry, &t[3].e) == NULL);
+    fq_entry *e = fq_pop(q, key);
+    CHECK(e == &t[0].e && fq_remove(q, "A", is_entry, e) == NULL); /* popped: not waiting */
+    push(q, &t[4], 'C', 0, 10);
+    CHECK(fq_remove(q, "A", is_entry, &t[2].e) == &t[2].e && fq_length(q) == 1);
+    drain(q, order, sizeof order);
+    CHECK(strcmp(order, "C0") == 0);
+    fq_destroy(q);
+}
+
 int main(void)
 {
     CHECK(fq_create(0) == NULL);
     char order[512];
     tagged t[64];
     except_and_push_front(t);
+    removal(t);
 
     /* Equal costs, quantum = one entry: strict alternation. */
     fair_queue *q = fq_create(10);

@@ -209,6 +209,35 @@ static void test_fair_order_and_caps(void)
     pool_destroy(p);
 }
 
+/* pool_withdraw: a batch still waiting leaves the queue and never runs;
+ * one running (or done) is not withdrawn; another client's key finds
+ * nothing. */
+static void test_withdraw(void)
+{
+    rig r;
+    pool *p;
+    CHECK(pool_create(1, 16, &p) == 0);
+    rig_init(&r, p);
+    pool_batch_opts a = {.client = "10.0.0.1"}, b = {.client = "10.0.0.2"};
+    pool_item *blk = &r.c[0].item;
+    CHECK(pool_submit_fair(p, &a, &blk, 1) == 0);
+    gate_wait_started(&r.g);
+    pool_item *two[2] = {&r.c[1].item, &r.c[2].item}, *one = &r.c[3].item;
+    CHECK(pool_submit_fair(p, &a, two, 2) == 0 && pool_submit_fair(p, &b, &one, 1) == 0);
+    CHECK(pool_withdraw(p, "10.0.0.1", &r.c[0].item) == 0); /* running */
+    CHECK(pool_withdraw(p, "10.0.0.2", &r.c[1].item) == 0); /* not that client's */
+    CHECK(pool_withdraw(p, "10.0.0.1", &r.c[2].item) == 0); /* not a batch's first item */
+    CHECK(pool_withdraw(p, "10.0.0.1", &r.c[1].item) == 1);
+    pool_stats st;
+    pool_get_stats(p, &st);
+    CHECK(st.queued == 1 && st.waiting_batches == 1);
+    gate_open(&r.g);
+    CHECK(pool_wait_idle(p, 5000) == 0);
+    CHECK(r.pos == 2 && r.order[0] == 0 && r.order[1] == 3); /* 1 and 2 never ran */
+    CHECK(pool_withdraw(p, "10.0.0.2", &r.c[3].item) == 0); /* done */
+    pool_destroy(p);
+}
+
 /* Admission by cost: with a 100-byte budget, a batch of 60 waits while
  * 60 are held elsewhere, starts (reserved 60) once they come back; one of
  * 101 is refused at once; one whose deadline passes starts unreserved. */
@@ -324,6 +353,7 @@ int main(void)
     test_many_submitters();
     test_bounds_and_fifo();
     test_fair_order_and_caps();
+    test_withdraw();
     test_budget_admission();
     test_preemption();
     return check_summary("test_pool");

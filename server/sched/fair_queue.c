@@ -100,10 +100,10 @@ int fq_push(fair_queue *q, const char *client, fq_entry *e)
     return 0;
 }
 
-/* Removes q->turn (its queue is empty) from the round. */
-static void leave_round(fair_queue *q)
+/* Removes c (its queue is empty) from the round; if it had the turn, the
+ * turn passes to the next client. */
+static void leave(fair_queue *q, fq_client *c)
 {
-    fq_client *c = q->turn;
     if (q->clients == 1) {
         q->turn = NULL;
     } else {
@@ -111,13 +111,19 @@ static void leave_round(fair_queue *q)
         while (prev->next != c)
             prev = prev->next;
         prev->next = c->next;
-        q->turn = c->next;
+        if (q->turn == c)
+            q->turn = c->next;
     }
     q->clients--;
     if (q->spare)
         free(c);
     else
         q->spare = c;
+}
+
+static void leave_round(fair_queue *q)
+{
+    leave(q, q->turn);
 }
 
 /* What an entry costs a client's deficit: at least one quantum, so every
@@ -221,6 +227,34 @@ int fq_push_front(fair_queue *q, const char *client, fq_entry *e)
     q->entries++;
     q->cost += e->cost;
     return 0;
+}
+
+fq_entry *fq_remove(fair_queue *q, const char *client, int (*match)(const fq_entry *e, const void *ctx),
+                    const void *ctx)
+{
+    fq_client *c = find(q, client);
+    if (!c)
+        return NULL;
+    fq_entry *prev = NULL;
+    for (fq_entry *e = c->head; e; prev = e, e = e->next) {
+        if (!match(e, ctx))
+            continue;
+        if (prev)
+            prev->next = e->next;
+        else
+            c->head = e->next;
+        if (c->tail == e)
+            c->tail = prev;
+        e->next = NULL;
+        c->entries--;
+        c->cost -= e->cost;
+        q->entries--;
+        q->cost -= e->cost;
+        if (!c->head)
+            leave(q, c); /* never charged: its deficit goes with it, as after a pop */
+        return e;
+    }
+    return NULL;
 }
 
 size_t fq_length(const fair_queue *q)

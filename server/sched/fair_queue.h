@@ -73,6 +73,13 @@ fq_entry *fq_pop_except(fair_queue *q, const char *except, char *key);
  * leave is kept). */
 int fq_push_front(fair_queue *q, const char *client, fq_entry *e);
 
+/* Takes out of the client's FIFO its first entry for which match(e, ctx)
+ * is nonzero, and returns it (NULL: none).  The entry was never charged:
+ * the client's deficit is unchanged, and a client whose FIFO empties
+ * leaves the round as after a pop.  O(the client's entries). */
+fq_entry *fq_remove(fair_queue *q, const char *client, int (*match)(const fq_entry *e, const void *ctx),
+                    const void *ctx);
+
 size_t fq_length(const fair_queue *q); /* entries waiting */
 size_t fq_cost(const fair_queue *q);   /* their total cost */
 

@@ -405,6 +405,28 @@ int pool_request_place(pool *p, const char *client, const char *id, size_t *ahea
     return 1;
 }
 
+static int batch_starts_with(const fq_entry *e, const void *first)
+{
+    return ((const batch *)e)->first == first;
+}
+
+int pool_withdraw(pool *p, const char *client, const pool_item *first)
+{
+    ms_mutex_lock(&p->lock);
+    batch *b = (batch *)fq_remove(p->fq, client, batch_starts_with, first);
+    if (b) {
+        MS_INVARIANT(p->queued >= b->n);
+        p->queued -= b->n;
+        atomic_store_explicit(&p->queued_hint, p->queued, memory_order_relaxed);
+        if (p->busy == 0 && p->queued == 0)
+            pthread_cond_broadcast(&p->idle);
+    }
+    ms_mutex_unlock(&p->lock);
+    const int taken = b != NULL;
+    free(b);
+    return taken;
+}
+
 /* ---- preemption (pool_yield) ---- */
 
 /* Lock held: 1 if the client of `mine` holds more than its share while

@@ -33,7 +33,8 @@
  * out of this module, but for one budget_try_reserve (which never waits)
  * in pool_yield: so the pool's lock has rank LOCK_POOL, below the budget's
  * leaf (base/lock_order.h), and no lock of ours may be held while calling
- * the pool but the Redis request lock, ranked lower still.
+ * the pool but the Redis request lock and the live sessions' lock
+ * (endpoints/live_session.h), ranked lower still.
  *
  * Warm memory: each worker's big blocks (model/bulk.h) come from a warm
  * cache of its own (warm_cache.h), created with the pool and installed as
@@ -138,6 +139,18 @@ double pool_estimate_wait(pool *p, const char *client, int with_running);
  * no such batch waits (running, done or unknown).
  */
 int pool_request_place(pool *p, const char *client, const char *id, size_t *ahead, double *wait_s);
+
+/*
+ * Takes back a batch that has not started: if the batch submitted for
+ * `client` whose first item is `first` still waits in the fair queue, it
+ * leaves it, none of its items will run, and the pool forgets it (nothing
+ * was reserved for it); returns 1.  Returns 0 when no such batch waits: it
+ * started (or a worker is reserving its cost), is done, or never came.
+ * Compares `first` with the waiting batches' first items only, so it may
+ * be called with an item whose batch is done.  The caller answers the
+ * request itself.
+ */
+int pool_withdraw(pool *p, const char *client, const pool_item *first);
 
 /*
  * The preemption point: a running item's work may call this between steps
