@@ -62,7 +62,7 @@ mecanum_layer(mecanum_http SOURCES http/client_addr.c http/conn_guard.c http/upl
               http/strict_http.c http/response_gzip.c http/cached_doc.c http/static_files.c http/metrics.c http/config.c
               DEPS mecanum_redis_jobs PkgConfig::MHD mecanum_build_info)
 mecanum_layer(mecanum_endpoints SOURCES endpoints/routes.c endpoints/simulations.c endpoints/sweep_endpoints.c
-              endpoints/get_endpoints.c endpoints/doc_replies.c endpoints/queue_status.c endpoints/submit.c endpoints/process_metrics.c ${OPENAPI_C}
+              endpoints/get_endpoints.c endpoints/doc_replies.c endpoints/queue_status.c endpoints/submit.c endpoints/live_session.c endpoints/process_metrics.c ${OPENAPI_C}
               DEPS mecanum_http)
 mecanum_layer(mecanum_service SOURCES main/http_server.c main/probe.c
               DEPS mecanum_endpoints)

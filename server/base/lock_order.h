@@ -37,7 +37,8 @@
 typedef enum lock_rank {
     LOCK_REDIS_REQUEST = 1, /* jobs/redis: serialises the request connection; nests the resolver's */
     LOCK_REDIS_RESOLVER = 2, /* jobs/redis/client/redis_resolve.c: the resolver's answer */
-    LOCK_POOL = 3,           /* sched/pool.c: the queues; pool_yield nests a budget try-reserve */
+    LOCK_LIVE = 3,           /* endpoints/live_session.c: live sessions; nests the pool's (withdraw, submit) */
+    LOCK_POOL = 4,           /* sched/pool.c: the queues; pool_yield nests a budget try-reserve */
     LOCK_LEAF = 9,           /* every other lock */
 } lock_rank;
 

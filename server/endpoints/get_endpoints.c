@@ -1,6 +1,7 @@
 /* get_endpoints.c - see get_endpoints.h. */
 #include "queue_status.h"
 #include "get_endpoints.h"
+#include "live_session.h"
 
 #include <stdio.h>
 #include <stdlib.h>
@@ -127,6 +128,7 @@ enum MHD_Result serve_get(request_state *rs, metrics_endpoint ep)
         upload_share_get_stats(s->uploads, &us);
         metrics_write_uploads(&b, &us);
         metrics_write_preemptions(&b, st.preemptions);
+        live_metrics_write(&b, s->live);
         size_t active, kept;
         sweep_jobs_counts(s->sweeps, &active, &kept);
         metrics_write_sweeps(&b, active, kept);

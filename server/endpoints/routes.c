@@ -12,6 +12,7 @@
 #include "http/request_body.h"
 #include "http/response_gzip.h"
 #include "http/strict_http.h"
+#include "live_session.h"
 #include "simulations.h"
 #include "sweep_endpoints.h"
 
@@ -159,6 +160,44 @@ static enum MHD_Result accept_post(request_state *rs, const route *rt, const cha
     return MHD_YES; /* wait for the body */
 }
 
+typedef struct live_header {
+    int count;
+    const char *value;
+} live_header;
+
+static enum MHD_Result count_live(void *cls, enum MHD_ValueKind kind, const char *key, const char *value)
+{
+    (void)kind;
+    live_header *h = cls;
+    if (strcasecmp(key, "X-Live-Session") == 0 && h->count++ == 0)
+        h->value = value;
+    return MHD_YES;
+}
+
+/* X-Live-Session (live_session.h) only on POST simulate and compare, once,
+ * of its form: else 400 naming it.  Returns 1 when the request may go on;
+ * 0 when the error was queued (*ret: MHD's answer to that). */
+static int check_live_header(request_state *rs, const route *rt, const char *method, enum MHD_Result *ret)
+{
+    live_header h = {0};
+    MHD_get_connection_values(rs->conn, MHD_HEADER_KIND, count_live, &h);
+    if (h.count == 0)
+        return 1;
+    const char *problem = NULL;
+    if (!rt || (rt->ep != EP_SIMULATE && rt->ep != EP_COMPARE) || strcmp(method, MHD_HTTP_METHOD_POST) != 0)
+        problem = "X-Live-Session is taken only by POST /api/v1/simulate and POST /api/v1/compare";
+    else if (h.count > 1)
+        problem = "send one X-Live-Session header";
+    else if (!h.value || !live_name_valid(h.value))
+        problem = "X-Live-Session must be 1 to 64 characters of A-Z, a-z, 0-9, _ and -";
+    if (!problem)
+        return 1;
+    api_error e;
+    api_error_set(&e, 400, "bad_request", "X-Live-Session", "%s", problem);
+    *ret = send_api_error(rs, &e);
+    return 0;
+}
+
 /* Step 1 of routes.h, after the request_state exists. */
 static enum MHD_Result route_request(request_state *rs, const char *url, const char *method)
 {
@@ -166,6 +205,9 @@ static enum MHD_Result route_request(request_state *rs, const char *url, const c
     rs->ep = rt ? rt->ep : (strncmp(url, "/api/", 5) == 0 ? EP_OTHER : EP_STATIC);
     if (rs->srv->cfg.cors_origin[0] && strcmp(method, MHD_HTTP_METHOD_OPTIONS) == 0)
         return send_preflight(rs);
+    enum MHD_Result refused;
+    if (!check_live_header(rs, rt, method, &refused))
+        return refused;
     if (!rt) {
         if (rs->ep == EP_OTHER)
             return send_error(rs, 404, "not_found", "no such endpoint", NULL, NULL);

@@ -14,6 +14,7 @@
 #include "http/replies.h"
 #include "http/request_body.h"
 #include "http/response_gzip.h"
+#include "live_session.h"
 #include "submit.h"
 
 /* A simulate, compare or characterize request's own state
@@ -32,6 +33,7 @@ struct simulation {
     request_work work[API_MAX_MODELS];
     atomic_int pending; /* models not finished */
     atomic_int started; /* models begun */
+    live_link live;     /* its X-Live-Session (live_session.h); live.session NULL: none */
     struct simulation *next, *prev; /* the server's inflight list */
 };
 
@@ -85,6 +87,45 @@ void simulations_cancel_all(server *s)
     ms_mutex_unlock(&s->inflight_lock);
 }
 
+/* Any thread, rs suspended and none of its models in the pool: answers
+ * err now (a superseded request, or one whose turn was refused). */
+static void answer_now(struct simulation *sim, const api_error *err, const char *retry)
+{
+    request_state *rs = sim->rs;
+    if (api_encode_error(err, &rs->resp) != 0)
+        rs->resp.status = 500; /* body stays NULL: MHD thread sends a bare 500 */
+    if (retry) {
+        rs->resp_header = "Retry-After";
+        snprintf(rs->resp_header_value, sizeof rs->resp_header_value, "%s", retry);
+    }
+    inflight_unlink(rs->srv, sim);
+    complete_async(rs);
+}
+
+static void superseded_error(api_error *err)
+{
+    api_error_set(err, 409, "superseded", NULL,
+                  "a newer request of the same X-Live-Session arrived; this one was stopped");
+}
+
+/* On the worker finishing a live request: the request parked behind it
+ * is given to the pool, or answered 503 here if the pool refuses it. */
+static void live_pass_on(struct simulation *sim)
+{
+    if (!sim->live.pool)
+        return; /* not a live request */
+    int rc = 0;
+    live_link *next = live_finished(sim->rs->srv->live, &sim->live, &rc);
+    if (!next)
+        return;
+    struct simulation *n = next->owner;
+    api_error err;
+    char retry[16];
+    metrics_count_rejected();
+    refusal_error(n->rs, rc, &err, retry, sizeof retry);
+    answer_now(n, &err, retry);
+}
+
 /* Runs on the worker that completed the request's last model. */
 static void finish_request(struct simulation *sim)
 {
@@ -96,6 +137,10 @@ static void finish_request(struct simulation *sim)
             err = sim->errs[i];
             failed = 1;
         }
+    if (atomic_load(&sim->live.superseded)) { /* whatever its models did */
+        superseded_error(&err);
+        failed = 1;
+    }
     api_characterize ch = sim->ch;
     ch.req = sim->req; /* a shallow view: sim->req owns it */
     if (!failed && (sim->characterize ? api_characterize_encode(&ch, sim->fits, &rs->resp)
@@ -130,6 +175,7 @@ static void finish_request(struct simulation *sim)
         rs->resp_header = "Retry-After";
         snprintf(rs->resp_header_value, sizeof rs->resp_header_value, "%u", retry_after_s(rs));
     }
+    live_pass_on(sim); /* its models have returned: the next of its session may run */
     inflight_unlink(rs->srv, sim);
     complete_async(rs);
 }
@@ -141,6 +187,12 @@ static int run_model_in_time(struct simulation *sim, int i)
     const request_state *rs = sim->rs;
     const double now = clock_mono_s();
     const int first = atomic_fetch_add(&sim->started, 1) == 0;
+    if (first && sim->live.pool)
+        live_started(rs->srv->live, &sim->live);
+    if (atomic_load(&sim->live.superseded)) { /* answered 409 by finish_request */
+        superseded_error(&sim->errs[i]);
+        return -ECANCELED;
+    }
     if (rs->deadline > 0 && now >= rs->deadline) {
         if (first)
             api_error_set(&sim->errs[i], 503, "busy", NULL,
@@ -213,6 +265,35 @@ static int decode_request(request_state *rs, struct simulation *sim, api_error *
     return rc;
 }
 
+/* submit_and_suspend for a request of a live session (routes.c checked
+ * the value): it joins its session, a predecessor taken out of the queue
+ * is answered 409 now, and rs is suspended unless refused. */
+static int submit_live(struct simulation *sim, const char *name, pool_item **items, size_t n)
+{
+    request_state *rs = sim->rs;
+    live_link *l = &sim->live;
+    int rc = submit_prepare(rs, &l->opts, l->id);
+    if (rc != 0)
+        return rc;
+    l->pool = rs->srv->workers;
+    l->cancel = &rs->cancel;
+    l->owner = sim;
+    l->n = n;
+    memcpy(l->items, items, n * sizeof *items);
+    snprintf(l->client, sizeof l->client, "%s", rs->client.text);
+    live_link *superseded = NULL;
+    rc = live_arrive(rs->srv->live, name, l, &superseded);
+    if (superseded) {
+        api_error err;
+        superseded_error(&err);
+        answer_now(superseded->owner, &err, NULL);
+    }
+    if (rc < 0)
+        return rc;
+    submit_suspend(rs); /* in the pool (1) or parked behind its predecessor (0) */
+    return 0;
+}
+
 enum MHD_Result start_simulation(request_state *rs)
 {
     server *s = rs->srv;
@@ -238,7 +319,8 @@ enum MHD_Result start_simulation(request_state *rs)
     }
     atomic_store(&sim->pending, n);
     inflight_link(s, sim);
-    int rc = submit_and_suspend(rs, items, (size_t)n);
+    const char *live = MHD_lookup_connection_value(rs->conn, MHD_HEADER_KIND, "X-Live-Session");
+    int rc = live ? submit_live(sim, live, items, (size_t)n) : submit_and_suspend(rs, items, (size_t)n);
     if (rc != 0) {
         inflight_unlink(s, sim);
         return refuse_full(rs, rc);

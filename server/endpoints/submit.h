@@ -43,6 +43,15 @@ typedef struct request_work {
  */
 int submit_and_suspend(request_state *rs, pool_item **items, size_t n);
 
+/* submit_and_suspend in two steps, for a request that may wait outside
+ * the pool first (live_session.h).  On MHD's thread: sets rs's deadline,
+ * opens its gate and fills *o for pool_submit_fair (the id copied to
+ * id_buf, FQ_ID_MAX + 1 bytes); -ETIME as above, with nothing changed.
+ * Then, once the batch is given to the pool or is sure to be (and
+ * before any completer may see rs), submit_suspend suspends it. */
+int submit_prepare(request_state *rs, pool_batch_opts *o, char *id_buf);
+void submit_suspend(request_state *rs);
+
 /* Seconds to put in Retry-After for a request like rs refused now: its
  * expected wait, at least 1, at most 120. */
 unsigned retry_after_s(const request_state *rs);
@@ -51,7 +60,11 @@ unsigned retry_after_s(const request_state *rs);
  * the gate (see above).  rs must not be touched after. */
 void complete_async(request_state *rs);
 
-/* On MHD's thread: the 503 for a refused submit_and_suspend (rc). */
+/* The 503 for a refused submission (rc, as submit_and_suspend's, or
+ * -EUSERS: too many live sessions) and its Retry-After value; any thread. */
+void refusal_error(request_state *rs, int rc, api_error *err, char *retry, size_t cap);
+
+/* On MHD's thread: sends refusal_error's 503. */
 enum MHD_Result refuse_full(request_state *rs, int rc);
 
 #endif

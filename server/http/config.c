@@ -50,6 +50,8 @@ static const opt opts[] = {
     {"--job-ttl", "MECANUM_JOB_TTL", "seconds a finished job's result is kept", T_DOUBLE, OFF(job_ttl_s), 0, 1, 604800},
     {"--job-deadline", "MECANUM_JOB_DEADLINE", "wall-clock limit of a sweep job, seconds", T_DOUBLE, OFF(job_deadline_s), 0, 0.001, 604800},
     {"--client-queue", "MECANUM_CLIENT_QUEUE", "requests one client (address) may have waiting", T_UINT, OFF(client_queue), 0, 1, 1 << 20},
+    {"--live-sessions", "MECANUM_LIVE_SESSIONS", "X-Live-Session sessions with a request in flight, all clients; a request that would open one more is answered 503", T_UINT, OFF(live_sessions), 0, 1, 1 << 20},
+    {"--client-live-sessions", "MECANUM_CLIENT_LIVE_SESSIONS", "X-Live-Session sessions one client (address) may have with a request in flight", T_UINT, OFF(client_live_sessions), 0, 1, 1 << 20},
     {"--client-sweeps", "MECANUM_CLIENT_SWEEPS", "sweeps one client (address) may have queued or running", T_UINT, OFF(client_sweeps), 0, 1, 10000},
     {"--warm-cache", "MECANUM_WARM_CACHE", "bytes of big blocks each worker keeps mapped between requests (0: none; default: a quarter of the memory budget over the workers, at most 64 MiB)", T_SIZE, OFF(warm_cache), 0, 0, 1099511627776.0},
     {"--memory-budget", "MECANUM_MEMORY_BUDGET", "bytes all requests may hold at once (0: half of the cgroup or physical memory, 64 MiB..4 GiB)", T_SIZE, OFF(memory_budget), 0, 0, 1099511627776.0},
@@ -99,6 +101,8 @@ static void defaults(server_config *c)
     c->cancel_on_hangup = 1; /* a cancelled map frees the workers at once */
     c->preempt = 1;          /* one client cannot hold every worker (sched/pool.h) */
     c->client_queue = 128; /* a class behind one NAT address, each pressing Run */
+    c->live_sessions = 1024;       /* a few classes dragging at once; ~200 bytes each */
+    c->client_live_sessions = 64; /* a class behind one NAT address, a tab or two each */
     c->warm_cache = WARM_CACHE_AUTO;
     if (gethostname(c->served_by, sizeof c->served_by - 1) != 0)
         snprintf(c->served_by, sizeof c->served_by, "mecanum-server");

@@ -44,6 +44,7 @@ typedef struct server_config {
     double job_deadline_s;  /* wall-clock limit of an asynchronous sweep */
     unsigned client_queue;  /* requests one client may have waiting */
     unsigned client_sweeps; /* sweeps one client may have queued or running */
+    unsigned live_sessions, client_live_sessions; /* endpoints/live_session.h */
     size_t memory_budget;   /* bytes requests may hold at once (budget.h); 0 in
                                flags/env: budget_default_bytes() */
     size_t warm_cache;      /* bytes each worker keeps warm (sched/warm_cache.h) */

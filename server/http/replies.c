@@ -313,7 +313,7 @@ enum MHD_Result send_preflight(request_state *rs)
         return MHD_NO;
     reply_add_common_headers(rs->srv, r, "text/plain");
     MHD_add_response_header(r, "Access-Control-Allow-Methods", "GET, HEAD, POST, DELETE, OPTIONS");
-    MHD_add_response_header(r, "Access-Control-Allow-Headers", "Content-Type, Accept, Prefer, X-Request-Id, X-Job-Token");
+    MHD_add_response_header(r, "Access-Control-Allow-Headers", "Content-Type, Accept, Prefer, X-Request-Id, X-Job-Token, X-Live-Session");
     MHD_add_response_header(r, "Access-Control-Expose-Headers", "Location, Retry-After, X-Served-By");
     MHD_add_response_header(r, "Access-Control-Max-Age", "600");
     return reply_queue(rs, MHD_HTTP_NO_CONTENT, r);

@@ -35,6 +35,7 @@ struct server {
     sweep_jobs *sweeps; /* synchronous sweeps, and jobs when they are in memory */
     job_store jobs;     /* where asynchronous jobs live, picked at start (job_store.h) */
     struct conn_guard *guard; /* slow clients and per-address caps (conn_guard.h) */
+    struct live_sessions *live; /* X-Live-Session (endpoints/live_session.h) */
     static_root root;
     int has_root;
     cached_doc openapi_doc, presets_doc; /* MHD's thread only (cached_doc.h) */

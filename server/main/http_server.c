@@ -17,6 +17,7 @@
 #define SEND_FLOOR_S 1.0
 
 #include "base/clock.h"
+#include "endpoints/live_session.h"
 #include "endpoints/process_metrics.h"
 #include "http/replies.h"
 #include "http/request_body.h"
@@ -119,7 +120,8 @@ static int start_workers(server *s)
     pool_set_client_cap(s->workers, cfg->client_queue);
     pool_set_warm_cache(s->workers, cfg->warm_cache);
     pool_set_preempt(s->workers, cfg->preempt != 0);
-    return 0;
+    s->live = live_sessions_create(cfg->client_live_sessions, cfg->live_sessions);
+    return s->live ? 0 : -ENOMEM;
 }
 
 /* --redis: the Redis job store, with the same limits as in-memory jobs. */
@@ -212,6 +214,7 @@ static void free_parts(server *s)
     job_store_destroy(&s->jobs);
     sweep_jobs_destroy(s->sweeps);
     pool_destroy(s->workers);
+    live_sessions_destroy(s->live); /* every live request was answered */
     cached_doc_free(&s->openapi_doc);
     cached_doc_free(&s->presets_doc);
     pthread_cond_destroy(&s->done_cond);
