@@ -160,6 +160,27 @@ async function replayExamples(port, upstream) {
   }
 }
 
+// X-Live-Session: a heavy request of a session, then a newer one of it
+// (from Prism's address, the same client): the first is answered 409
+// superseded, the second 200.  The newer one is sent once the server has
+// the first (its live request counter), so they cannot swap places.
+const HEAVY = JSON.stringify({ model: 'exact', t_end: 300, samples: 3,
+  torques: { type: 'sine', amplitude: [0.1, 0.1, 0.1, 0.1], frequency: [1000, 1000, 1000, 1000] } });
+async function replayLive(port, upstream) {
+  const live = { 'x-live-session': 'contract-live' };
+  const first = call(port, 'POST', '/api/v1/simulate', { body: HEAVY, headers: live, expect: 409 });
+  for (let i = 0; i < 500; i++) { // polls /metrics as the C tests do
+    const m = await (await fetch(`http://127.0.0.1:${upstream}/metrics`)).text();
+    if (/^mecanum_live_requests_total [1-9]/m.test(m)) break;
+    await new Promise((r) => setTimeout(r, 10));
+  }
+  const fig4 = readFileSync(join(root, 'examples', 'figure4.json'));
+  await call(port, 'POST', '/api/v1/simulate', { body: fig4, headers: live, expect: 200 });
+  await first;
+  await call(port, 'GET', '/api/v1/models', { headers: live, valid: false, expect: 400 });
+  await call(port, 'POST', '/api/v1/simulate', { body: fig4, headers: { 'x-live-session': 'a b' }, valid: false, expect: 400 });
+}
+
 // A slow job (still running when asked), and a quick one run to its end.
 const SLOW = JSON.stringify({ base: { torques: { type: 'constant', values: [0.05, 0.25, -0.05, 0.2] }, t_end: 60, samples: 2001 },
   parameters: [{ path: '/robot/m0', from: 1, to: 9, steps: 40 }, { path: '/robot/m1', from: 0.1, to: 1, steps: 40 }] });
@@ -234,6 +255,7 @@ async function main() {
   }
   const port = await startPrism(join(root, 'api', 'openapi.json'), upstream);
   await replayExamples(port, upstream);
+  await replayLive(port, upstream);
   await replayJobs(port, upstream);
   await replayErrors(port, upstream);
   for (const b of rewritten) console.log(`  not judged through Prism (it rewrites this body): ${b.slice(0, 100)}`);
