@@ -252,6 +252,23 @@ static void removal(tagged *t)
     drain(q, order, sizeof order);
     CHECK(strcmp(order, "C0") == 0);
     fq_destroy(q);
+    /* fq_replace: the new entry takes the old one's place, the client its
+     * turn; the cost follows the new entry */
+    q = fq_create(10);
+    push(q, &t[0], 'A', 0, 10);
+    push(q, &t[1], 'B', 0, 10);
+    push(q, &t[2], 'B', 1, 10);
+    t[3] = (tagged){.e.cost = 30, .client = 'A', .seq = 9};
+    CHECK(fq_replace(q, "B", is_entry, &t[0].e, &t[3].e) == NULL); /* A's entry, not B's */
+    CHECK(fq_replace(q, "A", is_entry, &t[0].e, &t[3].e) == &t[0].e);
+    CHECK(fq_length(q) == 3 && fq_cost(q) == 50);
+    t[4] = (tagged){.e.cost = 10, .client = 'B', .seq = 8};
+    CHECK(fq_replace(q, "B", is_entry, &t[2].e, &t[4].e) == &t[2].e); /* the tail */
+    drain(q, order, sizeof order);
+    /* A keeps the turn it had, but its new head costs 3 quanta: it is
+     * served after three turns, B meanwhile (with t[0], A0 came first) */
+    CHECK(strcmp(order, "B0 B8 A9") == 0);
+    fq_destroy(q);
 }
 
 int main(void)

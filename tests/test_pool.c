@@ -211,7 +211,7 @@ static void test_fair_order_and_caps(void)
 
 /* pool_withdraw: a batch still waiting leaves the queue and never runs;
  * one running (or done) is not withdrawn; another client's key finds
- * nothing. */
+ * nothing.  pool_replace_waiting: a waiting batch's place goes to another. */
 static void test_withdraw(void)
 {
     rig r;
@@ -231,10 +231,20 @@ static void test_withdraw(void)
     pool_stats st;
     pool_get_stats(p, &st);
     CHECK(st.queued == 1 && st.waiting_batches == 1);
+    /* a's next batch takes the place of b's waiting one: it runs where
+     * b's would have, before a's batch queued after it */
+    pool_item *four = &r.c[4].item, *five[2] = {&r.c[5].item, &r.c[6].item}, *seven = &r.c[7].item;
+    CHECK(pool_submit_fair(p, &a, &four, 1) == 0);
+    CHECK(pool_replace_waiting(p, &r.c[0].item, &b, five, 2) == 0); /* running: nothing changed */
+    CHECK(pool_replace_waiting(p, &r.c[3].item, &b, five, 2) == 1);
+    CHECK(pool_replace_waiting(p, &r.c[3].item, &b, &seven, 1) == 0); /* 3 waits no more */
+    pool_get_stats(p, &st);
+    CHECK(st.queued == 3 && st.waiting_batches == 2);
     gate_open(&r.g);
     CHECK(pool_wait_idle(p, 5000) == 0);
-    CHECK(r.pos == 2 && r.order[0] == 0 && r.order[1] == 3); /* 1 and 2 never ran */
-    CHECK(pool_withdraw(p, "10.0.0.2", &r.c[3].item) == 0); /* done */
+    /* 1, 2 (withdrawn) and 3 (replaced) never ran; b's turn came first */
+    CHECK(r.pos == 4 && r.order[0] == 0 && r.order[1] == 5 && r.order[2] == 6 && r.order[3] == 4);
+    CHECK(pool_withdraw(p, "10.0.0.2", &r.c[5].item) == 0); /* done */
     pool_destroy(p);
 }
 

@@ -123,23 +123,48 @@ static void close_if_idle(live_sessions *t, struct live_session *s)
     free(s);
 }
 
-/* Lock held: the session's current request, prev, is superseded.  Returns
- * it if it is out of the pool now (answer it at once), else NULL (it
- * stops at its next solver check and stays the holder until it finishes). */
-static live_link *supersede(live_sessions *t, struct live_session *s, live_link *prev)
+/* Lock held: prev, the session's current request, is superseded and out
+ * of the pool now: detached, to be answered at once (phase "queued"). */
+static live_link *drop(live_sessions *t, struct live_session *s, live_link *prev)
+{
+    if (prev == s->holder)
+        s->holder = NULL;
+    prev->session = NULL;
+    atomic_fetch_add(&t->superseded_queued, 1);
+    return prev;
+}
+
+/*
+ * Lock held: link supersedes prev, the session's current request.  A
+ * parked prev is dropped.  A prev still waiting in the fair queue gives
+ * link its place there (pool_replace_waiting: the session keeps its turn,
+ * so a student sending faster than the queue drains is still served), or,
+ * if the pool refuses link, is withdrawn.  A prev that left the queue
+ * stops at its next solver check and stays the holder.  Returns 1 if link
+ * is in the pool, 0 if not yet, or the pool's refusal of link.
+ */
+static int supersede(live_sessions *t, struct live_session *s, live_link *prev, live_link *link,
+                     live_link **superseded)
 {
     atomic_store(&prev->superseded, 1);
     atomic_store(prev->cancel, 1);
     s->current = NULL;
-    if (prev != s->holder || pool_withdraw(prev->pool, prev->client, prev->items[0])) {
-        if (prev == s->holder)
-            s->holder = NULL;
-        prev->session = NULL;
-        atomic_fetch_add(&t->superseded_queued, 1);
-        return prev;
+    if (prev != s->holder) {
+        *superseded = drop(t, s, prev);
+        return 0;
+    }
+    const int rc = pool_replace_waiting(link->pool, prev->items[0], &link->opts, link->items, link->n);
+    if (rc == 1) {
+        *superseded = drop(t, s, prev);
+        s->holder = link;
+        return 1;
+    }
+    if (rc < 0 && pool_withdraw(prev->pool, prev->client, prev->items[0])) {
+        *superseded = drop(t, s, prev);
+        return rc;
     }
     atomic_fetch_add(&t->superseded_running, 1);
-    return NULL;
+    return 0;
 }
 
 int live_arrive(live_sessions *t, const char *name, live_link *link, live_link **superseded)
@@ -159,21 +184,19 @@ int live_arrive(live_sessions *t, const char *name, live_link *link, live_link *
         atomic_fetch_add(&t->refused, 1);
         return -EUSERS;
     }
-    if (s->current)
-        *superseded = supersede(t, s, s->current);
-    s->current = link;
-    link->session = s;
-    int rc = 0; /* parked behind the holder */
-    if (!s->holder) {
+    int rc = s->current ? supersede(t, s, s->current, link, superseded) : 0;
+    if (rc == 0 && !s->holder) {
         rc = pool_submit_fair(link->pool, &link->opts, link->items, link->n);
         if (rc == 0) {
             s->holder = link;
             rc = 1;
-        } else {
-            s->current = NULL;
-            link->session = NULL;
-            close_if_idle(t, s);
         }
+    }
+    if (rc >= 0) { /* 1: in the pool; 0: parked behind the holder */
+        s->current = link;
+        link->session = s;
+    } else {
+        close_if_idle(t, s);
     }
     ms_mutex_unlock(&t->lock);
     return rc;

@@ -8,13 +8,17 @@
  * superseded), and `holder`, the one request given to the pool and not
  * finished (waiting in the fair queue, starting or running).  When a
  * request arrives for a session that has a current one, that one is
- * superseded: if it is parked (below) or still waits in the fair queue
- * (pool_withdraw), it is handed back to the caller to answer 409 at once
- * (phase "queued"); if it has left the queue it keeps the pool until its
- * models return, which they do at their next solver check, its cancel
- * flag being set (phase "running"), and the newcomer is parked: suspended,
- * but not given to the pool.  When the holder finishes (live_finished),
- * the parked request is submitted in its place.  So at most one request
+ * superseded: if it is parked (below) or still waits in the fair queue,
+ * it is handed back to the caller to answer 409 at once (phase "queued");
+ * a waiting one gives the newcomer its place in the queue
+ * (pool_replace_waiting), so a session re-sending faster than its turn
+ * comes round is still served at its turn, with its latest request (had
+ * it gone to the back each time, it would never be served).  If it has
+ * left the queue it keeps the pool until its models return, which they do
+ * at their next solver check, its cancel flag being set (phase
+ * "running"), and the newcomer is parked: suspended, but not given to the
+ * pool.  When the holder finishes (live_finished), the parked request is
+ * submitted in its place.  So at most one request
  * per session is ever in the pool, and `mecanum_live_running_max`, which
  * counts requests between their first model's start and their finish,
  * measures that.

@@ -257,6 +257,28 @@ fq_entry *fq_remove(fair_queue *q, const char *client, int (*match)(const fq_ent
     return NULL;
 }
 
+fq_entry *fq_replace(fair_queue *q, const char *client, int (*match)(const fq_entry *e, const void *ctx),
+                     const void *ctx, fq_entry *with)
+{
+    fq_client *c = find(q, client);
+    if (!c)
+        return NULL;
+    for (fq_entry **link = &c->head; *link; link = &(*link)->next) {
+        fq_entry *e = *link;
+        if (!match(e, ctx))
+            continue;
+        with->next = e->next;
+        *link = with;
+        if (c->tail == e)
+            c->tail = with;
+        e->next = NULL;
+        c->cost = c->cost - e->cost + with->cost;
+        q->cost = q->cost - e->cost + with->cost;
+        return e;
+    }
+    return NULL;
+}
+
 size_t fq_length(const fair_queue *q)
 {
     return q->entries;

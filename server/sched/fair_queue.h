@@ -80,6 +80,14 @@ int fq_push_front(fair_queue *q, const char *client, fq_entry *e);
 fq_entry *fq_remove(fair_queue *q, const char *client, int (*match)(const fq_entry *e, const void *ctx),
                     const void *ctx);
 
+/* Puts `with` in the place of the client's first entry for which
+ * match(e, ctx) is nonzero, and returns that entry (NULL: none, nothing
+ * changed).  The client keeps its place in the round and its deficit:
+ * `with` is served when the entry it replaces would have been (by its own
+ * cost).  O(the client's entries). */
+fq_entry *fq_replace(fair_queue *q, const char *client, int (*match)(const fq_entry *e, const void *ctx),
+                     const void *ctx, fq_entry *with);
+
 size_t fq_length(const fair_queue *q); /* entries waiting */
 size_t fq_cost(const fair_queue *q);   /* their total cost */
 

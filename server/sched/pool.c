@@ -307,13 +307,12 @@ static int refusal(pool *p, const pool_batch_opts *o, size_t n)
     return 0;
 }
 
-int pool_submit_fair(pool *p, const pool_batch_opts *o, pool_item **items, size_t n)
+/* A batch record for items[0..n-1], linked; NULL when out of memory. */
+static batch *batch_new(const pool_batch_opts *o, pool_item **items, size_t n)
 {
-    if (n == 0 || n > p->capacity)
-        return -EINVAL;
     batch *b = malloc(sizeof *b);
     if (!b)
-        return -ENOMEM;
+        return NULL;
     *b = (batch){.e.cost = o->cost, .first = items[0], .n = n, .left = n, .deadline = o->deadline};
     snprintf(b->client, sizeof b->client, "%s", o->client ? o->client : "");
     if (o->id)
@@ -323,6 +322,16 @@ int pool_submit_fair(pool *p, const pool_batch_opts *o, pool_item **items, size_
         items[i]->batch = b;
         items[i]->reserved = 0;
     }
+    return b;
+}
+
+int pool_submit_fair(pool *p, const pool_batch_opts *o, pool_item **items, size_t n)
+{
+    if (n == 0 || n > p->capacity)
+        return -EINVAL;
+    batch *b = batch_new(o, items, n);
+    if (!b)
+        return -ENOMEM;
     ms_mutex_lock(&p->lock);
     int rc = refusal(p, o, n);
     if (rc == 0)
@@ -425,6 +434,32 @@ int pool_withdraw(pool *p, const char *client, const pool_item *first)
     const int taken = b != NULL;
     free(b);
     return taken;
+}
+
+int pool_replace_waiting(pool *p, const pool_item *old_first, const pool_batch_opts *o, pool_item **items, size_t n)
+{
+    if (n == 0 || n > p->capacity)
+        return -EINVAL;
+    batch *b = batch_new(o, items, n);
+    if (!b)
+        return -ENOMEM;
+    ms_mutex_lock(&p->lock);
+    batch *old = NULL;
+    int rc = atomic_load(&p->stopping) ? -EPIPE : p->budget && !budget_could_fit(p->budget, o->cost) ? -E2BIG : 0;
+    if (rc == 0) {
+        old = (batch *)fq_replace(p->fq, b->client, batch_starts_with, old_first, &b->e);
+        if (old && p->capacity - p->queued + old->n < n) { /* undo: no room for the larger batch */
+            fq_replace(p->fq, b->client, batch_starts_with, items[0], &old->e);
+            rc = -EAGAIN;
+        } else if (old) {
+            p->queued = p->queued - old->n + n;
+            atomic_store_explicit(&p->queued_hint, p->queued, memory_order_relaxed);
+            rc = 1;
+        }
+    }
+    ms_mutex_unlock(&p->lock);
+    free(rc == 1 ? (void *)old : (void *)b);
+    return rc;
 }
 
 /* ---- preemption (pool_yield) ---- */

@@ -153,6 +153,19 @@ int pool_request_place(pool *p, const char *client, const char *id, size_t *ahea
 int pool_withdraw(pool *p, const char *client, const pool_item *first);
 
 /*
+ * Replaces a batch that has not started by another, in its place: if the
+ * batch of o->client whose first item is `old_first` still waits in the
+ * fair queue, items[0..n-1] (the new batch, with o's cost, deadline and
+ * id) take its place there (fq_replace: served when it would have been),
+ * and the old batch's items will never run; returns 1.  Returns 0 when no
+ * such batch waits (nothing changed; see pool_withdraw), or with nothing
+ * changed -EPIPE (shut down), -E2BIG (o->cost over the budget's limit),
+ * -EAGAIN (no room for the larger batch), -EINVAL, -ENOMEM.  The client's
+ * cap is not checked: the number of its batches does not change.
+ */
+int pool_replace_waiting(pool *p, const pool_item *old_first, const pool_batch_opts *o, pool_item **items, size_t n);
+
+/*
  * The preemption point: a running item's work may call this between steps
  * (the solver's yield hook, model/simulate.h), with no lock held, on the
  * worker running it; on any other thread it does nothing.  When no worker
