@@ -19,7 +19,9 @@ request supersedes its older one).
   prober    another process on 127.0.6.1: a 1-model 201-sample simulate
             every 100 ms, without the header, one after another.
 
-Prints per run: updates drawn per student per second (min / median), the
+First the prober alone for 3 s (what the machine's load leaves).  Prints
+per run: updates drawn per student per second (min / median) and their
+lag behind the slider state they show, the
 statuses the students got (503 count), the release request's latency,
 /metrics' superseded counts and live_running_max, and the prober's
 latency (median / p95 / max).  Asserts nothing.
@@ -73,10 +75,12 @@ class Student:
         self.slots = asyncio.Semaphore(CONNECTIONS)
         self.drawn_seq = -1
         self.drawn = 0
+        self.lags = []  # per drawn update: seconds from its request's send to its drawing
         self.statuses = {}
         self.release_s = None
 
     async def fetch(self, seq, data):
+        sent = time.monotonic()
         async with self.slots:
             conn = self.idle.pop() if self.idle else None
             try:
@@ -94,6 +98,7 @@ class Student:
         if status == 200 and seq > self.drawn_seq and time.monotonic() < self.t_end:
             self.drawn_seq = seq
             self.drawn += 1
+            self.lags.append(time.monotonic() - sent)
         return status
 
     async def run(self):
@@ -113,9 +118,9 @@ class Student:
             w.close()
 
 
-async def class_run(port, live, seconds):
+async def class_run(port, live, seconds, n):
     t_end = time.monotonic() + seconds
-    students = [Student(k, port, live, t_end) for k in range(STUDENTS)]
+    students = [Student(k, port, live, t_end) for k in range(n)]
     await asyncio.gather(*(s.run() for s in students))
     return students
 
@@ -176,13 +181,24 @@ def pct(xs, p):
     return xs[min(len(xs) - 1, int(p * len(xs)))]
 
 
+def prober_alone(binary, seconds):
+    proc, port = start_server(binary, ["--workers", "2"])
+    q = multiprocessing.Queue()
+    prober(port, time.monotonic() + seconds, q)
+    lat = sorted(q.get())
+    proc.terminate()
+    proc.wait()
+    print(f"prober alone: latency median {pct(lat, 0.5) * 1e3:.0f} ms, p95 {pct(lat, 0.95) * 1e3:.0f} ms, "
+          f"max {lat[-1] * 1e3:.0f} ms ({len(lat)} requests)")
+
+
 def one_run(binary, live, seconds):
     proc, port = start_server(binary, ["--workers", "2"])
     q = multiprocessing.Queue()
     pr = multiprocessing.Process(target=prober, args=(port, time.monotonic() + seconds, q))
     pr.start()
     t0 = time.monotonic()
-    students = asyncio.run(class_run(port, live, seconds))
+    students = asyncio.run(class_run(port, live, seconds, STUDENTS))
     wall = time.monotonic() - t0
     lat = q.get()
     pr.join()
@@ -195,16 +211,21 @@ def one_run(binary, live, seconds):
         for k, v in s.statuses.items():
             statuses[k] = statuses.get(k, 0) + v
     rel = sorted(s.release_s[0] for s in students)
+    lags = [x for s in students for x in s.lags]
     rel_ok = sum(1 for s in students if s.release_s[1] == 200)
     name = "after (X-Live-Session)" if live else "before (no header)"
     print(f"{name}:")
     print(f"  updates drawn per student per second: min {rates[0]:.1f}, median {rates[len(rates) // 2]:.1f}, "
           f"max {rates[-1]:.1f}; every student got updates: {rates[0] > 0}")
+    if lags:
+        print(f"  a drawn update's lag behind its slider state: median {pct(lags, 0.5) * 1e3:.0f} ms, "
+              f"p95 {pct(lags, 0.95) * 1e3:.0f} ms")
     print(f"  student statuses: {dict(sorted(statuses.items()))}; 503s: {statuses.get(503, 0)}")
     print(f"  release (1001 samples): {rel_ok}/{len(students)} 200, latency median {pct(rel, 0.5):.3f} s, "
           f"max {rel[-1]:.3f} s; the run took {wall:.1f} s for {seconds} s of dragging")
-    print(f"  /metrics: superseded queued {m.get('mecanum_live_superseded_total{phase=\"queued\"}', '-')}, "
-          f"running {m.get('mecanum_live_superseded_total{phase=\"running\"}', '-')}, "
+    queued = m.get('mecanum_live_superseded_total{phase="queued"}', '-')
+    running = m.get('mecanum_live_superseded_total{phase="running"}', '-')
+    print(f"  /metrics: superseded queued {queued}, running {running}, "
           f"live_running_max {m.get('mecanum_live_running_max', '-')}, "
           f"rejected {m.get('mecanum_rejected_total', '-')}, preemptions {m.get('mecanum_pool_preemptions_total', '-')}")
     done = [x for x in lat if x != float("inf")]
@@ -219,6 +240,7 @@ def main():
     binary = sys.argv[1]
     seconds = float(sys.argv[2]) if len(sys.argv) > 2 else 10.0
     print(f"load before: {os.getloadavg()[0]:.1f} {os.getloadavg()[1]:.1f} {os.getloadavg()[2]:.1f}")
+    prober_alone(binary, 3)
     one_run(binary, False, seconds)
     one_run(binary, True, seconds)
     print(f"load after: {os.getloadavg()[0]:.1f} {os.getloadavg()[1]:.1f} {os.getloadavg()[2]:.1f}")
