@@ -32,11 +32,10 @@ import multiprocessing
 import os
 import random
 import re
-import subprocess
 import sys
-import tempfile
 import time
-import urllib.request
+
+from benchlib import connect, metrics, start_server
 
 STUDENTS = 30
 TICK_S = 0.040
@@ -126,7 +125,6 @@ async def class_run(port, live, seconds, n):
 
 
 def prober(port, until, out):
-    import socket
     lat = []
     s = None
     data = request("/api/v1/simulate", body(201, 0.3, models=False), None)
@@ -134,7 +132,7 @@ def prober(port, until, out):
         t0 = time.monotonic()
         try:
             if s is None:
-                s = socket.create_connection(("127.0.0.1", port), timeout=30, source_address=("127.0.6.1", 0))
+                s = connect(port, "127.0.6.1", timeout=30)
             s.sendall(data)
             buf = b""
             while b"\r\n\r\n" not in buf:
@@ -153,27 +151,6 @@ def prober(port, until, out):
         lat.append(time.monotonic() - t0 if ok else float("inf"))
         time.sleep(max(0.0, 0.1 - (time.monotonic() - t0)))
     out.put(lat)
-
-
-def metrics(port):
-    with urllib.request.urlopen(f"http://127.0.0.1:{port}/metrics", timeout=10) as r:
-        text = r.read().decode()
-    return {m.group(1): float(m.group(2)) for m in
-            re.finditer(r"^(mecanum_\w+(?:\{[^}]*\})?) (\S+)$", text, re.M)}
-
-
-def start_server(binary, flags):
-    port_file = tempfile.mktemp(prefix="mecanum-port-")
-    proc = subprocess.Popen([binary, "--port", "0", "--port-file", port_file, "--quiet"] + flags,
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    for _ in range(200):
-        if os.path.exists(port_file) and open(port_file).read().strip():
-            port = int(open(port_file).read())
-            os.unlink(port_file)
-            return proc, port
-        time.sleep(0.05)
-    proc.kill()
-    raise SystemExit("server did not start")
 
 
 def pct(xs, p):
