@@ -12,7 +12,8 @@ request supersedes its older one).
             clients), replay the live page's traffic (contract C of issue
             25): every 40 ms the latest slider state as a compare of the
             three models at 201 samples (t_end 5, constant torques whose
-            first value follows the slider), on up to 6 keep-alive
+            first value follows the slider; the page's series at 6
+            digits, as static/live.js asks), on up to 6 keep-alive
             connections as a browser keeps per host, never aborting a
             fetch; a reply is drawn if it is newer than the last drawn.
             At release, one request with 1001 samples (the scenario's).
@@ -42,11 +43,19 @@ TICK_S = 0.040
 CONNECTIONS = 6
 
 
+# What the live page asks for while dragging (static/live.js): the series
+# it reads (output_select.js's SHOWN; a torque run has these of them) at
+# PLOT_DIGITS = 6 significant digits.  The release run keeps every digit.
+DRAG_OUTPUT = ('"output":{"series":["t","x","y","psi","w1","w2","w3","w4","kinetic_energy","work",'
+               '"constraint_residual"],"digits":6},')
+
+
 def body(samples, slider, models=True):
     tau = 0.05 + 0.2 * slider
     m = '"models":["exact","approximate","approximate_nonholonomic"],' if models else ''
-    return ('{%s"t_end":5,"samples":%d,"torques":{"type":"constant","values":[%.4f,0.25,-0.05,0.2]}}'
-            % (m, samples, tau)).encode()
+    out = DRAG_OUTPUT if samples <= 201 else ''
+    return ('{%s%s"t_end":5,"samples":%d,"torques":{"type":"constant","values":[%.4f,0.25,-0.05,0.2]}}'
+            % (m, out, samples, tau)).encode()
 
 
 def request(path, data, session):
