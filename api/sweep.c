@@ -443,9 +443,11 @@ int sweep_run_point(sweep *s, size_t k, api_error *err)
             api_error_set(err, 500, "internal", NULL, "divergence failed");
         divergence_free(&d);
     }
-    double bars[DYN_MODEL_COUNT];
+    double values[DYN_MODEL_COUNT], bars[DYN_MODEL_COUNT];
+    for (int i = 1; rc == 0 && i < s->model_count; i++)
+        values[i - 1] = s->grid[(size_t)(i - 1) * s->points + k];
     if (rc == 0)
-        rc = sweep_cell_errors(&req, runs, metric_quantity[s->metric], bars, err);
+        rc = sweep_cell_errors(&req, runs, metric_quantity[s->metric], values, bars, err);
     for (int i = 1; rc == 0 && i < s->model_count; i++)
         s->grid[(size_t)(s->model_count - 2 + i) * s->points + k] = bars[i - 1];
     api_request_free(&req);

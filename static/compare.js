@@ -79,7 +79,7 @@ export async function runScenario() {
     const result = data.runs ? data : { reference: data.model, runs: { [data.model]: data }, divergence: {} };
     // the run the plots show, for their exports: app.request is the form's
     // latest, which a failed run leaves next to the old plots
-    // the solver's error in the gaps, from a second, looser solve (run_errors.js)
+    // the solver's error in the gaps, from a second, tighter solve (run_errors.js)
     result.errors = await runErrors(req, result);
     app.response = result; app.shownRequest = req; app.shownSent = sent; app.shownLink = location.href; app.shownPresetId = app.presetId;
     showResults(result);
