@@ -20,7 +20,7 @@ import { retryDelay } from './api.js';
 import { baseLayout, plotConfig } from './plot_config.js';
 import { download } from './download.js';
 import { apiVersion } from './provenance.js';
-import { isZeroCell as zeroAt, cellBound, flatness, zeroBound, withBar, RESOLVE_FACTOR } from './map_noise.js';
+import { isZeroCell as zeroAt, cellBound, zeroBelow, flatness, zeroBound, withBar, RESOLVE_FACTOR } from './map_noise.js';
 import { captionedPng, captionFromHeader } from './png_export.js';
 import { driveKind, driveMapParameters } from './drive.js';
 
@@ -478,7 +478,7 @@ const FLAT_COLOUR = '#9ecae1';
 const barAt = (res, i, j) => res.error[i][j];
 const isZeroCell = (res, i, j) => zeroAt(res.grid[i][j], barAt(res, i, j));
 const unitOf = (res) => METRIC_UNIT[res.form.metric];
-const cellZeroText = (res, i, j) => `zero to solver accuracy (below ${cellBound(barAt(res, i, j)).toPrecision(2)} ${unitOf(res)})`;
+const cellZeroText = (res, i, j) => `zero to solver accuracy (below ${zeroBelow(res.grid[i][j], barAt(res, i, j)).toPrecision(2)} ${unitOf(res)})`;
 const zeroText = (res) => `zero to solver accuracy (below ${res.floor.toPrecision(2)} ${unitOf(res)})`;
 const cellText = (res, i, j) => (isZeroCell(res, i, j) ? cellZeroText(res, i, j)
   : `${withBar(res.grid[i][j], cellBound(barAt(res, i, j)))} ${unitOf(res)}`);

@@ -14,6 +14,10 @@ export const RESOLVE_FACTOR = 3;
 export const cellBound = (e) => RESOLVE_FACTOR * e;
 // v is zero to solver accuracy: within RESOLVE_FACTOR bars of 0
 export const isZeroCell = (v, e) => Number.isFinite(v) && Number.isFinite(e) && v <= cellBound(e);
+// What a zero cell's true gap is below: its value plus its bound (the
+// bound covers the value's error, not the gap itself: a cell of
+// 7.3e-6 +- 9.1e-6 m may truly be 1.0e-5 m).
+export const zeroBelow = (v, e) => v + cellBound(e);
 
 // The finite [value, bar] pairs of a grid and its error grid.
 const pairs = (grid, error) => grid.flatMap((row, i) => row.map((v, j) => [v, error[i][j]]))
@@ -32,9 +36,9 @@ export function flatness(grid, error) {
     bar: Math.max(...p.map(([, e]) => cellBound(e))) };
 }
 
-// The largest bound among a grid's zero cells (0 when none).
+// The largest "below" among a grid's zero cells (0 when none).
 export function zeroBound(grid, error) {
-  return pairs(grid, error).reduce((m, [v, e]) => (isZeroCell(v, e) ? Math.max(m, cellBound(e)) : m), 0);
+  return pairs(grid, error).reduce((m, [v, e]) => (isZeroCell(v, e) ? Math.max(m, zeroBelow(v, e)) : m), 0);
 }
 
 // "0.167072 ± 4.4e-10": a value with as many digits as its bound resolves.

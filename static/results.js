@@ -159,7 +159,8 @@ function oneTabStopPerPlot() {
 // The divergence in words under the plots.
 function showDivergenceSummary(result, gap) {
   const ref = result.reference;
-  const say = (r, v, unit) => (Math.abs(v) <= r.floor ? `zero to solver accuracy (below ${r.floor.toPrecision(2)} ${unit})` : `${v.toPrecision(3)} ${unit}`);
+  // a zero gap is below its value plus the bound on that value's error
+  const say = (r, v, unit) => (Math.abs(v) <= r.floor ? `zero to solver accuracy (below ${(Math.abs(v) + r.floor).toPrecision(2)} ${unit})` : `${v.toPrecision(3)} ${unit}`);
   // built as nodes with textContent: the numbers come from the server
   const list = document.createElement('ul');
   for (const [m, d] of Object.entries(result.divergence)) {
