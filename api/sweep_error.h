@@ -28,23 +28,27 @@
  *    cancel as they do in the value.  The second solve is nearly exact
  *    beside the first, whatever makes the first's error (tolerance, sample
  *    spacing, rounding amplified by the dynamics), so the move is that
- *    error: no error-per-tolerance law is assumed (loosened solves of the
- *    motor drives were measured to scatter 0.1-40x, not 10x).
+ *    error: no error-per-tolerance law is assumed (a 10x looser solve's
+ *    move was 0.06-2e4x the true error on the motor-arc map, median 11x).
  *
  * Measured against runs at rtol 1e-12, atol 1e-14, verner87
  * (tests/test_sweep_error.c; bench/README.md, sections 5 and 25): on the
  * motor-arc map over v x omega (8x8, issue 24's item 2) and Figure 4 over
- * M2 x M3 (6x6), every metric, 3 x the tight bar covered the true error of
- * every cell and was 1.4-8x it (median 3x) where that error exceeds the
- * rounding floor 8192 eps x size (1.8e-12 of the quantity's size: the
- * rounding that the runs' few hundred steps amplify; tight runs differ by
- * that much among themselves); below the floor the bound is at most 10x
- * the floor.  Where the loose bar decides (the value is above 30 loose
- * bars) the cell is coloured either way and keeps that bar, an
- * overstatement.  Cost: the loose stage about 0.4-0.6 of the map's own
- * solves, the tight one about 0.9 where it runs.  Limits: an error every
- * solve shares (the model itself) is not seen; a max_* metric's worst
- * sample falling between the d-th samples is judged at those.
+ * M2 x M3 (6x6), 3 x the bar covered the true error of every cell, and in
+ * every cell within 10x of deciding its colour (value <= 30 bars) it was
+ * at most 5.5x the larger of the true error and the rounding floor
+ * 8192 eps x max(size, 1) (1.8e-12 of the quantity's size): 2.7-5.5x
+ * (median 3x) the true error above that floor.  The floor: gaps that are
+ * zero by the paper (Figure 4's heading) come out as pure rounding of up
+ * to ~6000 eps x size against the tight run, and a floor of 4096 eps left
+ * such a cell uncovered.  Where the loose bar decides (the value is above
+ * 30 loose bars) the cell is coloured either way and keeps that bar, an
+ * overstatement of up to 4e3x.  Cost (server CPU): the loose stage about
+ * half the map's own solves, the tight one about as much as them where
+ * it runs.  Limits: an error every solve shares (the model itself) is not
+ * seen; a max_* metric's worst sample falling between the d-th samples is
+ * judged at those; near a kink (a current limit switching) the move
+ * overstated the error 55x in a compare.
  *
  * Threads: reentrant, like api_run_model.
  */

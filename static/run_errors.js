@@ -10,7 +10,7 @@
 // 1 rad): a quantity near zero still carries the rest of the state's
 // rounding.
 // Against runs at rtol 1e-12 with verner87 the map's bound came out
-// 1.4-8x the true error above that floor (tests/test_sweep_error.c); the
+// 2.7-5.5x the true error above that floor (tests/test_sweep_error.c); the
 // presets' figures are in bench/README.md, section 25.
 import { toJSON } from './scenario.js';
 import { post } from './api.js';

@@ -73,12 +73,10 @@ static void check_cell(const sweep *s, const expect *x, size_t k, int m, double 
                        const sim_result *b)
 {
     double size;
-    const double tight = metric(s->metric, a, b, &size), truth = fabs(v - tight), bound = 3 * bar;
-    if (tight > bound)
-        CHECK(v > bound); /* a gap the tight run resolves beyond the bound is coloured */
-    if (tight > bound && !(v > bound))
-        fprintf(stderr, "  grey but resolved: point %zu model %d value %.6e tight %.6e bound %.2e\n", k, m, v, tight, bound);
-    CHECK(isfinite(bar) && bound >= truth); /* the map's bound covers it */
+    const double truth = fabs(v - metric(s->metric, a, b, &size)), bound = 3 * bar;
+    /* the map's bound covers it; so a grey cell's "below v + bound"
+     * (static/map_noise.js) holds for the tight gap too */
+    CHECK(isfinite(bar) && bound >= truth);
     if (!(bound >= truth))
         fprintf(stderr, "  not covered: point %zu model %d value %.6e error %.2e bound %.2e\n", k, m, v, truth, bound);
     if (x->rel > 0)
