@@ -57,11 +57,12 @@ static double gap_norm(const double *g, int n, sweep_quantity q)
 
 /*
  * How far the metric moves from runs (a, b) on every d-th sample to runs
- * (ta, tb) on every sample: the largest of | |g| - |g'| | over the metric's
- * samples (so that a moved worst sample counts) and, at each sample, the
- * part of the move d = g - g' that a norm near zero hides,
- * |d|^2 / (|g| + |g'| + |d|) (|d| where both gaps are noise, second order
- * where they are resolved).  *size gets q's largest size in (a, b).
+ * (ta, tb) on every sample: the larger of | max |g| - max |g'| | over the
+ * metric's samples (g, g' the gap vectors) and, at each sample, the part of
+ * the move d = g - g' that a norm near zero hides, |d|^2 / (|g| + |g'| + |d|)
+ * (|d| where both gaps are noise, second order where they are resolved:
+ * two noise gaps of equal size would otherwise show no move).  *size gets
+ * q's largest size in (a, b).
  */
 static double metric_move(const sim_result *a, const sim_result *b, size_t d, const sim_result *ta,
                           const sim_result *tb, sweep_quantity q, double *size)

@@ -582,7 +582,7 @@ function drawMap(res) {
     layout.yaxis2 = { overlaying: 'y', range: [0, 1], visible: false };
   }
   if (res.flat.flat) notes.unshift(`This map is ${flatText(res)} (the largest cell-to-cell difference, ${(res.flat.hi - res.flat.lo).toPrecision(2)} ${unit}, is within the cells' error bars): no pattern is drawn.`);
-  notes.push(`A cell is coloured only where its value exceeds ${RESOLVE_FACTOR}x its own solver error bar (a second, looser solve of each run).`);
+  notes.push(`A cell is coloured only where its value exceeds ${RESOLVE_FACTOR}x its own solver error bar (each run solved again: looser, and 1000x tighter where the bar could decide the colour).`);
   // its PNG says what the map is: its CSV's header, under the same file name
   const config = Object.assign({}, plotConfig, { modeBarButtonsToAdd: [captionedPng(async () => [await apiVersion(), ...captionFromHeader(mapCsvHeader(res).join('\n'))])],
     toImageButtonOptions: Object.assign({}, plotConfig.toImageButtonOptions, { filename: mapFileName(res) }) });

@@ -2,7 +2,8 @@
 //
 // The sweep reply carries an error bar with every cell (`error`, the same
 // shape as `grid`; api/sweep_error.h): the solver's error in that cell's
-// value, from a second, looser solve of each run.  The map colours a cell
+// value, from second solves of each run (looser, then 1000x tighter where
+// the bar could decide the cell's colour).  The map colours a cell
 // only where its value exceeds RESOLVE_FACTOR times its own bar; below
 // that the cell is "zero to solver accuracy", with its own bound.  When the
 // cells' values all fit in one band of their bars (every interval

@@ -133,13 +133,18 @@ test('motor-arc over v x omega: converged 1e-4 rad heading gaps are coloured, ea
       if (tight > bound) assert.notEqual(cells.z[j][i], null, `(${x}, ${y}): ${tight} > ${bound} must be coloured`);
       if (cells.z[j][i] !== null) coloured++;
       else greyMax = Math.max(greyMax, tight);
-      if (Math.abs(v - tight) > 0) worst = Math.max(worst, bound / Math.abs(v - tight));
+      // issue 24, item 2: where the bound could decide the colour (v <= 10 bounds) it is within 10x of
+      // the true error, judged where that error is far above rounding (1e-10 rad; the headings are < 16 rad)
+      if (v <= 10 * bound && Math.abs(v - tight) > 1e-10) {
+        worst = Math.max(worst, bound / Math.abs(v - tight));
+        assert.ok(bound <= 10 * Math.abs(v - tight), `(${x}, ${y}): bound ${bound} against a true error of ${Math.abs(v - tight)}`);
+      }
     }
   // the issue's converged cell (v 1.4, omega 1.8: 1.18642e-4 rad tight) is coloured; grey cells
   // are those whose gap is within their own bound (checked above), all of them below 1e-4 rad
   assert.notEqual(cells.z[4][3], null, 'v 1.4, omega 1.8 coloured');
   assert.ok(greyMax < 1e-4, `a grey cell's tight value is ${greyMax} rad`);
-  console.log(`motor-arc map: ${coloured} of 64 coloured, grey cells' tight values below ${greyMax.toPrecision(2)} rad; bound / true error at most ${worst.toPrecision(3)}`);
+  console.log(`motor-arc map: ${coloured} of 64 coloured, grey cells' tight values below ${greyMax.toPrecision(2)} rad; bound / true error at most ${worst.toPrecision(3)} where it could decide`);
   await page.locator('#plot-map').scrollIntoViewIfNeeded();
   await page.locator('#plot-map').screenshot({ path: join(ARTIFACTS, 'map-motor-arc-heading-1280.png') });
   assert.deepEqual(problems, []);
