@@ -520,11 +520,12 @@ function heatmapTraces(res, tr, unit) {
   return traces;
 }
 
-// Where the line draws cell i: a zero cell at 0 on a linear axis, at its own
-// bound on a log axis (which has no 0); a flat map at its middle value.
+// Where the line draws cell i: a zero cell at 0 on a linear axis, at what
+// it is stated to be below on a log axis (which has no 0); a flat map at
+// its middle value.
 function lineY(res, i, log) {
   if (res.flat.flat) return (res.flat.lo + res.flat.hi) / 2;
-  return isZeroCell(res, i, 0) ? (log ? cellBound(barAt(res, i, 0)) : 0) : res.grid[i][0];
+  return isZeroCell(res, i, 0) ? (log ? zeroBelow(res.grid[i][0], barAt(res, i, 0)) : 0) : res.grid[i][0];
 }
 
 // One parameter: the line, whose zero cells sit on a grey band up to the
