@@ -39,16 +39,21 @@ test('a dropped connection says so in plain words and offers Retry, which runs',
   await context.close();
 });
 
-test('the CSV is the reply held, with units, and print and PNG carry the whole scenario', async () => {
+test('the CSV is the exact reply, with units, and print and PNG carry the whole scenario', async () => {
   const { page, context, problems } = await openPage();
   await waitDone(page);
   await page.click('#presets button[data-preset="motor-slip"]');
   await waitDone(page);
   const posts = [];
-  page.on('request', (r) => { if (r.method() === 'POST') posts.push(r.url()); });
+  page.on('request', (r) => { if (r.method() === 'POST') posts.push([r.url(), JSON.parse(r.postData())]); });
   const [csv] = await Promise.all([page.waitForEvent('download'), page.click('#download-csv')]);
   const text = readFileSync(await csv.path(), 'utf8');
-  assert.deepEqual(posts, [], 'no second request for the CSV');
+  // the reply held has only the series the page reads (output_select.js): the CSV asks once more,
+  // for the request the page sent without its output
+  const sent = await page.evaluate(() => window.mecanumApp.shownSent);
+  const { output, ...bare } = JSON.parse(sent.body);
+  assert.ok(output, 'the run asked for fewer series');
+  assert.deepEqual(posts, [[`http://127.0.0.1:${port}${sent.path}`, bare]], 'one request for the CSV: the run without output');
   const req = await page.evaluate(() => window.mecanumApp.shownRequest);
   // the server's CSV of the same request: the same rows, number for number
   const server = await (await fetch(`http://127.0.0.1:${port}/api/v1/compare?format=csv`, { method: 'POST',
