@@ -107,8 +107,8 @@ set(MECANUM_INSTALL_PRESETSDIR "${CMAKE_INSTALL_DATADIR}/mecanum/presets" CACHE 
 install(TARGETS mecanum-server mecanum-sim RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(DIRECTORY static/ DESTINATION ${MECANUM_INSTALL_STATICDIR}
         PATTERN node_modules EXCLUDE PATTERN "package*.json" EXCLUDE)
-install(FILES static/node_modules/plotly.js-dist-min/plotly.min.js
-        DESTINATION ${MECANUM_INSTALL_STATICDIR}/node_modules/plotly.js-dist-min)
+install(FILES static/node_modules/plotly.js-cartesian-dist-min/plotly-cartesian.min.js
+        DESTINATION ${MECANUM_INSTALL_STATICDIR}/node_modules/plotly.js-cartesian-dist-min)
 if(EXISTS ${CMAKE_SOURCE_DIR}/presets)
   install(DIRECTORY presets/ DESTINATION ${MECANUM_INSTALL_PRESETSDIR})
 endif()

@@ -4,8 +4,10 @@
 Usage: bench/admission.py BEFORE_BINARY AFTER_BINARY [STATIC_DIR]
 
   static  1000 slow readers of the page's largest static file
-          (node_modules/plotly.js-dist-min/plotly.min.js, 4.8 MB; 1.5 MB
-          gzip'd) from 127.0.0.1-4, 250 each (under the per-address cap),
+          (node_modules/plotly.js-cartesian-dist-min/plotly-cartesian.min.js,
+          1.5 MB; 0.5 MB gzip'd; section 18 of bench/README.md measured the
+          full plotly.min.js, 4.8 MB, 1.5 MB gzip'd, before issue 25)
+          from 127.0.0.1-4, 250 each (under the per-address cap),
           with Accept-Encoding: gzip as browsers send it, each reading
           READ_RATE bytes/s (far below the default --min-rate of 50 KiB/s),
           under --memory-budget 256 MiB --rate-window 2.  Prints the
@@ -94,7 +96,7 @@ def run_static(binary, static_dir):
     base_kb = status_kb(proc.pid, "VmRSS")
     sampler = Sampler(proc, port)
     sampler.start()
-    path = "/node_modules/plotly.js-dist-min/plotly.min.js?v=4.1.2"
+    path = "/node_modules/plotly.js-cartesian-dist-min/plotly-cartesian.min.js?v=4.1.1"
     req = urllib.request.Request(f"http://127.0.0.1:{port}{path}", headers={"Accept-Encoding": "gzip"})
     with urllib.request.urlopen(req, timeout=30) as r:  # raises unless 200 (a node_modules symlink out of the root: 404)
         gz_bytes = len(r.read())
@@ -182,7 +184,7 @@ def main():
     rows = {}
     for name, binary in (("before", before), ("after", after)):
         rows[name] = (run_static(binary, static_dir), run_sweep(binary))
-    print("\n## 1000 slow readers (64 B/s) of plotly.min.js, gzip, 4 addresses; --memory-budget 256 MiB --rate-window 2")
+    print("\n## 1000 slow readers (64 B/s) of plotly-cartesian.min.js, gzip, 4 addresses; --memory-budget 256 MiB --rate-window 2")
     keys = [("reply", "%s"), ("readers", "%d"), ("served", "%d"), ("dropped", "%d"), ("base_mb", "%.0f"), ("peak_mb", "%.0f"),
             ("budget_mb", "%.1f"), ("drop_median_s", "%.2f"), ("drop_p90_s", "%.2f"), ("drop_max_s", "%.2f")]
     print("%-16s %12s %12s" % ("", "before", "after"))

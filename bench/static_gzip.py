@@ -1,11 +1,11 @@
 #!/usr/bin/env python3
-"""/healthz's worst latency while plotly.min.js is first fetched gzip'd.
+"""/healthz's worst latency while Plotly (plotly-cartesian.min.js) is first fetched gzip'd.
 
 Issue 23, defect 15: each static file version was gzip'd on libmicrohttpd's
 thread at its first gzip'd request, so every other request waited for it.
 For each server binary and each round, a fresh server (one worker) is
 started; one client GETs /healthz back to back on a kept-alive connection
-while another fetches plotly.min.js with Accept-Encoding: gzip for the first
+while another fetches Plotly with Accept-Encoding: gzip for the first
 time.  Printed side by side: the plotly fetch's time and /healthz's worst
 latency during it (and its median outside it).
 
@@ -21,7 +21,7 @@ import tempfile
 import threading
 import time
 
-PLOTLY = "/node_modules/plotly.js-dist-min/plotly.min.js?v=bench"
+PLOTLY = "/node_modules/plotly.js-cartesian-dist-min/plotly-cartesian.min.js?v=bench"
 
 
 def start(binary, static_dir):
@@ -83,7 +83,7 @@ def main():
     static_dir = sys.argv[3] if len(sys.argv) > 3 else "static"
     rounds = int(sys.argv[4]) if len(sys.argv) > 4 else 5
     if not os.path.exists(os.path.join(static_dir, PLOTLY.split("?")[0].lstrip("/"))):
-        raise SystemExit(f"no plotly.min.js under {static_dir}/node_modules: run npm ci there")
+        raise SystemExit(f"no plotly-cartesian.min.js under {static_dir}/node_modules: run npm ci there")
     res = {"before": [], "after": []}
     for _ in range(rounds):
         for name, binary in (("before", before), ("after", after)):

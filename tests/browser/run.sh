@@ -17,7 +17,7 @@ skip() {
 [ -x /usr/bin/chromium ] || skip "/usr/bin/chromium missing (scripts/setup.sh test installs it)"
 command -v node >/dev/null || skip "node missing (scripts/setup.sh test installs it)"
 [ -d "$here/node_modules/playwright-core" ] || skip "tests/browser/node_modules missing (scripts/setup.sh test runs npm ci)"
-[ -f "$2/node_modules/plotly.js-dist-min/plotly.min.js" ] || skip "static/node_modules missing (scripts/setup.sh runs npm ci in static/)"
+[ -f "$2/node_modules/plotly.js-cartesian-dist-min/plotly-cartesian.min.js" ] || skip "static/node_modules missing (scripts/setup.sh runs npm ci in static/)"
 export MECANUM_SERVER=$1 MECANUM_STATIC=$2 ARTIFACT_DIR=$3
 cd "$here"
 exec node --test --test-reporter=spec ./*.test.mjs
