@@ -264,13 +264,18 @@ static int read_all(int fd, size_t size, char **out)
     return 0;
 }
 
+/* Static files are compressed once, at start: zlib's best level costs no
+ * measurable start time there (the page's 37 files: 60-93 ms at 9 against
+ * 69-86 ms at 6, issue 25) and saves 1 kB of Plotly on every first load. */
+#define STATIC_GZIP_LEVEL 9
+
 /* Reads and compresses f; 0 with the result in *out, *len. */
 static int compress_file(const static_file *f, char **out, size_t *len)
 {
     char *plain;
     int rc = read_all(f->fd, (size_t)f->size, &plain);
     if (rc == 0) {
-        rc = gzip_compress(plain, (size_t)f->size, 6, out, len);
+        rc = gzip_compress(plain, (size_t)f->size, STATIC_GZIP_LEVEL, out, len);
         free(plain);
     }
     return rc;

@@ -17,7 +17,7 @@
  * year, anything else is fresh for 5 minutes and then revalidated.
  *
  * Compression: text files (HTML, JS, CSS, JSON, SVG) of GZIP_MIN_BYTES or
- * more are sent gzip'd to clients that accept it.  static_gzip_warm()
+ * more are sent gzip'd (zlib level 9) to clients that accept it.  static_gzip_warm()
  * compresses every such file under the root once, at start, before MHD's
  * thread exists, into a small cache (at most STATIC_GZIP_CACHE_ENTRIES
  * files, STATIC_GZIP_CACHE_BYTES in all; keyed by real path, size and
