@@ -7,7 +7,9 @@
 // Everything it loads comes from this server (no CDN).  This module only
 // wires the views together at start; each module imports what it uses by
 // name, and none imports this one (tests/check_js_cycles.mjs).  Plotly is
-// the one global (a classic script before this one).
+// the one global, loaded beside the modules (plotly_ready.js); the map's
+// modules come when the map first opens (tabs.js).  index.html preloads
+// every module the first view imports (<link rel=modulepreload>).
 import { $ } from './dom.js';
 import { app } from './state.js';
 import { encodeScenario } from './scenario.js';
@@ -23,7 +25,8 @@ import { initCopyRequest } from './copy_request.js';
 import { initScenarioFiles } from './scenario_files.js';
 import { loadPresets, selectPreset } from './presets.js';
 import { linkNote, openScenarioLink } from './links.js';
-import { initMap, mapFromUrl } from './map.js';
+import { initTabs, mapFromUrl } from './tabs.js';
+import { plotlyReady } from './plotly_ready.js';
 
 app.encodeScenario = (req) => encodeScenario(req); // for the tests' links
 app.retryDelay = retryDelay; // for the browser tests
@@ -31,13 +34,13 @@ app.retryDelay = retryDelay; // for the browser tests
 // Opens the #scenario=... or #map=... in the URL; false when there is none.
 async function openFromHash() {
   linkNote('');
-  if (await mapFromUrl()) return true; // a shared map (map.js)
+  if (await mapFromUrl()) return true; // a shared map (tabs.js loads map.js)
   return openScenarioLink();
 }
 
 async function init() {
   buildStaticFields();
-  initMap({ runComparison: runScenario });
+  initTabs({ runComparison: runScenario });
   watchProfileType(PROFILES.torques);
   renderProfile(PROFILES.torques, { type: 'constant', values: [0.05, 0.25, -0.05, 0.2] });
   initDriveForm();
@@ -51,6 +54,9 @@ async function init() {
   await loadPresets();
   // a second shared link pasted into this tab changes only the #... part
   window.addEventListener('hashchange', () => { if (location.hash !== app.ownHash) openFromHash(); });
+  // Plotly's script (a second of a slow phone's CPU) runs after the buttons' first paint (a frame, then a
+  // task) and after the first request has gone out (below, in this task), while its reply downloads
+  requestAnimationFrame(() => setTimeout(() => plotlyReady().catch(() => {})));
   if (await openFromHash()) return;
   if (app.presets.length) await selectPreset(app.presets[0], $('presets').firstChild);
 }

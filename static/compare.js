@@ -15,6 +15,7 @@ import { runErrors } from './run_errors.js';
 import { showPrintScenario } from './print.js';
 import { clearCopied } from './copy_request.js';
 import { outputFor } from './output_select.js';
+import { plotlyReady } from './plotly_ready.js';
 
 // Plots that no longer show the form's scenario say so.
 export function markStale(why) {
@@ -81,6 +82,7 @@ export async function runScenario() {
     // latest, which a failed run leaves next to the old plots
     // the solver's error in the gaps, from a second, tighter solve (run_errors.js)
     result.errors = await runErrors(req, result);
+    await plotlyReady(); // the first run's reply may arrive before Plotly (plotly_ready.js)
     app.response = result; app.shownRequest = req; app.shownSent = sent; app.shownLink = location.href; app.shownPresetId = app.presetId;
     showResults(result);
     clearCopied();

@@ -6,7 +6,8 @@
 // once: behind the load balancer of the compose stack they spread over the
 // replicas, and the servers keep no state for them.  Progress is the share
 // of rows answered.  The paper's coincidence conditions are drawn over the
-// map; clicking a cell opens that scenario in the comparison view.
+// map; clicking a cell opens that scenario in the comparison view.  tabs.js
+// imports this module when the map is first opened.
 //
 // The comparison view is not imported: initMap takes the function that runs
 // the form's scenario there, for a cell's click-through.
@@ -56,7 +57,8 @@ const mapState = { limits: null, running: null, result: null, lines: [], request
 // cell's click-through has just put it.
 let runComparison = () => {}; // set by initMap
 
-function showView(name) {
+// Shows the comparison or the map (tabs.js routes the tabs' clicks and keys here).
+export function showView(name) {
   const map = name === 'map';
   $('tab-compare').tabIndex = map ? -1 : 0;
   $('tab-map').tabIndex = map ? 0 : -1;
@@ -704,19 +706,6 @@ function markCell(res) {
 export function initMap(options) {
   runComparison = options.runComparison;
   app.map = mapState; // for the browser tests
-  $('tab-compare').addEventListener('click', () => showView('compare'));
-  $('tab-map').addEventListener('click', () => showView('map'));
-  // WAI-ARIA tabs: one tab stop; arrows, Home and End move and select
-  $('tab-compare').closest('[role=tablist]').addEventListener('keydown', (e) => {
-    const tabs = ['tab-compare', 'tab-map'];
-    const at = tabs.indexOf(document.activeElement && document.activeElement.id);
-    const to = { ArrowRight: at + 1, ArrowLeft: at - 1, Home: 0, End: tabs.length - 1 }[e.key];
-    if (at < 0 || to === undefined) return;
-    e.preventDefault();
-    const id = tabs[(to + tabs.length) % tabs.length];
-    $(id).focus();
-    showView(id === 'tab-map' ? 'map' : 'compare');
-  });
   initMapKeyboard();
   $('map-form').addEventListener('submit', (e) => { e.preventDefault(); runMap(); });
   $('map-cancel').addEventListener('click', () => { if (mapState.running) mapState.running.abort(); });

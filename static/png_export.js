@@ -10,7 +10,7 @@
 //
 // caption(gd): async, the lines under the plot, e.g. a CSV export's "# "
 // header (captionFromHeader turns one into lines).  Plotly is the page's
-// global (a classic script evaluated before the modules).
+// global, which plotly_ready.js loads after this module has run.
 import { download } from './download.js';
 
 export const PNG_TITLE = 'Download plot as a PNG';
@@ -77,7 +77,8 @@ export async function exportCaptionedPng(gd, caption) {
 }
 
 export const captionedPng = (caption) => ({
-  name: 'captionedPng', title: PNG_TITLE, icon: Plotly.Icons.camera,
+  name: 'captionedPng', title: PNG_TITLE,
+  get icon() { return Plotly.Icons.camera; }, // read when a plot is drawn: Plotly loads after this module (plotly_ready.js)
   click: (gd) => { exportCaptionedPng(gd, caption); },
 });
 

@@ -5,7 +5,7 @@ import { test } from 'node:test';
 import assert from 'node:assert/strict';
 import { readFileSync } from 'node:fs';
 import { join } from 'node:path';
-import { ARTIFACTS, port, browser, openPage, waitDone, plotCollisions } from './harness.mjs';
+import { ARTIFACTS, port, browser, openPage, waitDone, plotCollisions, openMapTab } from './harness.mjs';
 
 async function loadPreset(page, id) {
   await page.evaluate(() => { document.getElementById('status').textContent = ''; });
@@ -411,7 +411,7 @@ test('the divergence map sweeps a drive scenario by the drive\'s own numbers', a
   const { page, context, problems } = await openPage();
   await waitDone(page);
   await loadPreset(page, 'motor-voltage');
-  await page.click('#tab-map');
+  await openMapTab(page);
   const options = await page.$$eval('#map-path-0 option', (os) => os.map((o) => [o.value, o.textContent]));
   assert.ok(!options.some(([v]) => v.startsWith('/torques')), 'no torque numbers for a motor scenario');
   assert.deepEqual(options.find(([v]) => v === '/drive/voltage/values/1'), ['/drive/voltage/values/1', 'V2 (V)']);

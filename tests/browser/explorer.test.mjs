@@ -5,7 +5,7 @@ import { mkdtempSync, readFileSync, writeFileSync, copyFileSync, rmSync } from '
 import { tmpdir } from 'node:os';
 import { join, dirname } from 'node:path';
 import { fileURLToPath } from 'node:url';
-import { STATIC, ARTIFACTS, port, browser, startServer, openPage, waitDone, plotLines, canvasColours, mapOverM2M3, plotCollisions, awaitMetric } from './harness.mjs';
+import { STATIC, ARTIFACTS, port, browser, startServer, openPage, waitDone, plotLines, canvasColours, mapOverM2M3, plotCollisions, awaitMetric, openMapTab } from './harness.mjs';
 
 test('every preset loads with one click, runs, and draws plots and the top view', async () => {
   const { page, context, problems } = await openPage();
@@ -348,7 +348,7 @@ test('the divergence map runs in parallel parts, draws the coincidence line, and
   await page.selectOption('#torque-type', 'constant');
   for (const [i, v] of [0.1, 0, 0, 0.1].entries()) await setField(page, `torques.values[${i}]`, v);
   await setField(page, 't_end', 3);
-  await page.click('#tab-map');
+  await openMapTab(page);
   assert.equal(await page.isVisible('#map-view'), true);
   assert.equal(await page.isVisible('#results'), false);
   await mapOverM2M3(page);
@@ -424,7 +424,7 @@ test('the divergence map runs in parallel parts, draws the coincidence line, and
 test('a map can be cancelled, and a bad range is refused at its field', async () => {
   const { page, context } = await openPage();
   await waitDone(page);
-  await page.click('#tab-map');
+  await openMapTab(page);
   await page.fill('#map-steps-0', '1');
   await page.click('#map-run');
   await page.waitForFunction(() => /ranges/.test(document.getElementById('map-status').textContent));
@@ -484,7 +484,7 @@ test('a map can be cancelled, and a bad range is refused at its field', async ()
   assert.ok(!labels.some((l) => /half-width|half-length/.test(l)), 'no second naming of rho and l');
   await page.selectOption('#torque-type', 'piecewise_linear');
   await page.click('#tab-compare');
-  await page.click('#tab-map');
+  await openMapTab(page);
   const knotLabels = await page.$$eval('#map-path-0 option', (os) => os.map((o) => o.value));
   assert.ok(knotLabels.includes('/torques/values/1/3') && knotLabels.includes('/torques/t/1'), knotLabels.join());
   await context.close();
@@ -517,7 +517,7 @@ test('(68) is explained as what it is: the non-holonomic wheels agree, the appro
 
   // the non-holonomic wheel-speed map draws (68) and explains it. Base M1 = 0.1, M4 = 0.05:
   // in the (M2, M3) plane (68) is M3 = M2 + 0.05, two cells (of 0.025) above the diagonal
-  await page.click('#tab-map');
+  await openMapTab(page);
   await mapOverM2M3(page);
   await page.selectOption('#map-metric', 'final_wheel_speed');
   await page.selectOption('#map-model', 'approximate_nonholonomic');
@@ -625,7 +625,7 @@ test('responsive: no horizontal scroll at 390 px, nothing hidden under anything 
     assert.deepEqual(await plotCollisions(page), [], `${w}px`);
     await page.screenshot({ path: join(ARTIFACTS, `comparison-${w}x${h}.png`), fullPage: w === 1280 });
     await page.locator('#plot-divergence').screenshot({ path: join(ARTIFACTS, `divergence-plot-${w}.png`) });
-    await page.click('#tab-map');
+    await openMapTab(page);
     const mapWidth = await page.evaluate(() => document.documentElement.scrollWidth);
     assert.ok(mapWidth <= width.view, `${w}px: the map view is ${mapWidth} px wide`);
     await page.screenshot({ path: join(ARTIFACTS, `map-form-${w}x${h}.png`) });
@@ -816,7 +816,7 @@ test('keyboard and assistive use: few tab stops, arrow-key tabs, a useful slider
   assert.deepEqual(await page.$$eval('[role=tab]', (ts) => ts.map((t) => t.tabIndex)), [0, -1]);
   await page.locator('#tab-compare').focus();
   await page.keyboard.press('ArrowRight');
-  assert.equal(await page.isVisible('#map-view'), true);
+  await page.waitForSelector('#map-view:not([hidden])'); // its modules load on the first visit (tabs.js)
   assert.equal(await page.evaluate(() => document.activeElement.id), 'tab-map');
   // a small map, then a cell chosen and opened from the keyboard
   await page.uncheck('#map-use-1');

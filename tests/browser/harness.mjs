@@ -94,6 +94,14 @@ export async function openPage(path = '/', setup = async () => {}) {
   return { page, context, problems };
 }
 
+// Opens the divergence map's tab and waits for its view: the page imports
+// the map's modules on the first visit (static/tabs.js), so the map's form is
+// filled a moment after the click.
+export async function openMapTab(page) {
+  await page.click('#tab-map');
+  await page.waitForSelector('#map-view:not([hidden])');
+}
+
 export const waitDone = (page) => page.waitForFunction(() => /^Done/.test(document.getElementById('status').textContent), null, { timeout: 30000 });
 
 // Number of line traces Plotly drew in a plot, and the on-screen extent (px)

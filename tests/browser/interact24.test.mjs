@@ -10,7 +10,7 @@ import { test } from 'node:test';
 import assert from 'node:assert/strict';
 import { readFileSync } from 'node:fs';
 import { join } from 'node:path';
-import { openPage, waitDone, ARTIFACTS, port } from './harness.mjs';
+import { openPage, waitDone, ARTIFACTS, port, openMapTab } from './harness.mjs';
 
 const clearStatus = (page) => page.evaluate(() => { document.getElementById('status').textContent = ''; });
 const n3 = (v) => String(+v.toPrecision(3));
@@ -184,7 +184,7 @@ test('each plot tells a screen reader the run\'s numbers', async () => {
 test('the keyboard\'s map cell has a visible frame', async () => {
   const { page, context, problems } = await openPage();
   await waitDone(page);
-  await page.click('#tab-map');
+  await openMapTab(page);
   await page.fill('#map-steps-0', '3');
   await page.fill('#map-steps-1', '3');
   await page.click('#map-run');

@@ -8,7 +8,7 @@
 import { test } from 'node:test';
 import assert from 'node:assert/strict';
 import { join } from 'node:path';
-import { openPage, waitDone, ARTIFACTS, port } from './harness.mjs';
+import { openPage, waitDone, ARTIFACTS, port, openMapTab } from './harness.mjs';
 
 const mapDone = (page) => page.waitForFunction(() => /^Done/.test(document.getElementById('map-status').textContent), null, { timeout: 120000 });
 const mapResult = (page) => page.evaluate(() => {
@@ -47,7 +47,7 @@ async function tightMetric(base, pointer, metric, model) {
 test('the default map sweeps two wheel torques and colours only resolved cells', async () => {
   const { page, context, problems } = await openPage();
   await waitDone(page);
-  await page.click('#tab-map');
+  await openMapTab(page);
   assert.equal(await page.inputValue('#map-path-0'), '/torques/values/1');
   assert.equal(await page.inputValue('#map-path-1'), '/torques/values/2');
   await page.fill('#map-steps-0', '7');
@@ -70,7 +70,7 @@ test('the default map sweeps two wheel torques and colours only resolved cells',
 test('a map over the start pose (the old default) says "flat to solver accuracy" and draws no pattern', async () => {
   const { page, context, problems } = await openPage();
   await waitDone(page);
-  await page.click('#tab-map');
+  await openMapTab(page);
   await setAxis(page, 0, '/initial/y', -0.1, 0.1, 7);
   await setAxis(page, 1, '/initial/psi', -0.1, 0.1, 7);
   await page.click('#map-run');
@@ -115,7 +115,7 @@ test('motor-arc over v x omega: converged 1e-4 rad heading gaps are coloured, ea
   await waitDone(page);
   await page.click('#presets button[data-preset="motor-arc"]');
   await waitDone(page);
-  await page.click('#tab-map');
+  await openMapTab(page);
   await setAxis(page, 0, '/drive/command/twist/values/0', 0.2, 3, 8);
   await setAxis(page, 1, '/drive/command/twist/values/2', 0.2, 3, 8);
   await page.selectOption('#map-metric', 'max_heading');

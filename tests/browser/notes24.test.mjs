@@ -10,7 +10,7 @@
 import { test } from 'node:test';
 import assert from 'node:assert/strict';
 import { join } from 'node:path';
-import { openPage, waitDone, ARTIFACTS } from './harness.mjs';
+import { openPage, waitDone, ARTIFACTS, openMapTab } from './harness.mjs';
 
 // Gaps the page calls zero are at most ZERO: the presets run at rtol 1e-8
 // (1e-10 for Figure 4) over paths of at most 17 m and headings of at most
@@ -303,7 +303,7 @@ test('a command-mode heading map says how many cells are resolved, and colours t
   await waitDone(page);
   await page.click('#presets button[data-preset="motor-arc"]');
   await waitDone(page);
-  await page.click('#tab-map');
+  await openMapTab(page);
   for (const [a, path] of [[0, '/drive/command/twist/values/0'], [1, '/drive/command/twist/values/2']]) {
     await page.selectOption(`#map-path-${a}`, path);
     await page.fill(`#map-from-${a}`, '0.2');

@@ -6,7 +6,7 @@ import { test } from 'node:test';
 import assert from 'node:assert/strict';
 import { readFileSync } from 'node:fs';
 import { join } from 'node:path';
-import { openPage, waitDone, ARTIFACTS, browser, startServer, mapOverM2M3, plotLines, awaitMetric } from './harness.mjs';
+import { openPage, waitDone, ARTIFACTS, browser, startServer, mapOverM2M3, plotLines, awaitMetric, openMapTab } from './harness.mjs';
 
 const setField = (page, field, value) => page.fill(`[data-field="${field}"]`, String(value));
 const mapDone = (page) => page.waitForFunction(() => /^Done/.test(document.getElementById('map-status').textContent), null, { timeout: 90000 });
@@ -18,7 +18,7 @@ async function zeroDiagonalMap(page, twoD = true) {
   await page.selectOption('#torque-type', 'constant');
   for (const [i, v] of [0.1, 0, 0, 0.1].entries()) await setField(page, `torques.values[${i}]`, v);
   await setField(page, 't_end', 3);
-  await page.click('#tab-map');
+  await openMapTab(page);
   await mapOverM2M3(page);
   if (await page.isChecked('#map-use-1') !== twoD) await page.click('#map-use-1');
   await page.click('#map-run');
@@ -110,7 +110,7 @@ test('map cells below solver accuracy are grey "zero to solver accuracy", outsid
   await waitDone(page);
   assert.equal(await page.inputValue('[data-field="torques.values[1]"]'), '-0.075');
   // screenshots of the map with its grey diagonal
-  await page.click('#tab-map');
+  await openMapTab(page);
   for (const [w, h] of [[390, 844], [1280, 720]]) {
     await page.setViewportSize({ width: w, height: h });
     await page.evaluate(() => Plotly.Plots.resize('plot-map'));

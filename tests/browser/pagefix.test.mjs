@@ -4,7 +4,7 @@
 // words.  Set-up (server, browser) from harness.mjs.
 import { test } from 'node:test';
 import assert from 'node:assert/strict';
-import { openPage, waitDone } from './harness.mjs';
+import { openPage, waitDone, openMapTab } from './harness.mjs';
 
 const setField = (page, field, value) => page.fill(`[data-field="${field}"]`, String(value));
 const mapDone = (page) => page.waitForFunction(() => /^Done/.test(document.getElementById('map-status').textContent), null, { timeout: 90000 });
@@ -13,7 +13,7 @@ const mapDone = (page) => page.waitForFunction(() => /^Done/.test(document.getEl
 async function smallDriveMap(page, kind, metric, model) {
   await page.selectOption('#drive-kind', kind);
   await setField(page, 't_end', 0.5);
-  await page.click('#tab-map');
+  await openMapTab(page);
   const first = kind === 'voltage' ? '/drive/voltage/values/0' : '/drive/command/twist/values/0';
   await page.selectOption('#map-path-0', first);
   await page.fill('#map-from-0', kind === 'voltage' ? '10' : '0.5');
@@ -67,7 +67,7 @@ test('the map\'s parameter list follows the Drive, profile type and knots while 
   const { page, context, problems } = await openPage();
   await waitDone(page);
   await page.selectOption('#torque-type', 'constant');
-  await page.click('#tab-map');
+  await openMapTab(page);
   assert.ok((await mapPaths(page)).includes('/torques/values/1'), 'torques offered with a torque drive');
   // the Drive switched while the map shows: drive pointers, no torque ones
   await page.selectOption('#drive-kind', 'voltage');
