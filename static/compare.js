@@ -84,7 +84,7 @@ export async function runScenario() {
     result.errors = await runErrors(req, result);
     await plotlyReady(); // the first run's reply may arrive before Plotly (plotly_ready.js)
     app.response = result; app.shownRequest = req; app.shownSent = sent; app.shownLink = location.href; app.shownPresetId = app.presetId;
-    showResults(result);
+    await showResults(result);
     clearCopied();
     showPrintScenario(req, result);
     clearStale();

@@ -173,14 +173,28 @@ function showDivergenceSummary(result, gap) {
   $('summary').replaceChildren(...(list.children.length ? [list] : []));
 }
 
-export function showResults(result) {
+// A plot's first drawing is painted before the next plot is drawn: on a slow
+// phone the first plot shows after one plot's work, not eight (issue 25).
+const painted = () => new Promise((r) => (document.hidden ? setTimeout(r) : requestAnimationFrame(() => setTimeout(r))));
+let drawing = 0; // the latest showResults: an older one still painting stops
+
+// Draws the run.  Plots drawn before are redrawn at once, so that a redraw
+// (a later run) completes before this returns; a first drawing resolves
+// once every plot is drawn.
+export async function showResults(result) {
   const runs = result.runs, names = MODELS.filter((m) => runs[m]);
   const motion = motionOf(runs, names);
   const { traces: divergence, gap } = divergenceTraces(result, motion);
   const tr = { ...bodyTraces(runs, names, motion), ...wheelTraces(runs, names), divergence };
   tr.path.push(...slipPathTrace(result)); // where the exact robot first needs more grip (drive.js)
   const layouts = resultLayouts(result, names, motion, tr);
-  for (const p of RESULT_PLOTS) Plotly.react(`plot-${p}`, tr[p], layouts[p], plotConfigFor(`plot-${p}`));
+  const mine = ++drawing;
+  for (const p of RESULT_PLOTS) {
+    const first = !$(`plot-${p}`).data;
+    Plotly.react(`plot-${p}`, tr[p], layouts[p], plotConfigFor(`plot-${p}`));
+    if (first) await painted();
+    if (mine !== drawing) return; // a newer run is being drawn
+  }
   showDrivePlots(result, plotConfigFor); // voltages, currents, energy terms, tracking, grip (drive.js)
   for (const id of [...RESULT_PLOTS.map((p) => `plot-${p}`), ...drivePlotIds()]) describePlot(id, id === 'plot-path');
   app.markers = slipMarkers(result); // kept on every time plot by moveCursors
