@@ -14,10 +14,9 @@
 //   buttons:    the first preset button is in the DOM;
 //   first plot: the first of the comparison's plots holds a line drawn from
 //               the reply (a Plotly scatter path with points);
-//   done:       the status says "Done" (every plot drawn);
-//   and, from chromium's network events (Network.loadingFinished against
-//   the page's own request), when Plotly and the first compare reply had
-//   arrived.
+//   done:       the status says "Done" (every plot drawn).
+// (When single files arrived is not printed: the page's resource timing
+// and CDP's event timestamps disagreed by seconds under throttling.)
 // Bytes: chromium's encodedDataLength (headers and body as received) of
 // every request up to the first plot, assets and API replies apart.
 // Needs tests/browser's node_modules (playwright-core).
@@ -66,15 +65,8 @@ async function load(browser, port) {
   const cdp = await context.newCDPSession(page);
   const reqs = new Map();
   let frozen = null; // the requests' bytes at the first plot
-  let t0 = null; // the page's own request: CDP's clock (s) at the navigation's start
-  cdp.on('Network.requestWillBeSent', (e) => {
-    if (t0 === null) t0 = e.timestamp;
-    reqs.set(e.requestId, { path: new URL(e.request.url).pathname, bytes: 0 });
-  });
-  cdp.on('Network.loadingFinished', (e) => {
-    const r = reqs.get(e.requestId);
-    if (r) { r.bytes = e.encodedDataLength; r.end = (e.timestamp - t0) * 1000; }
-  });
+  cdp.on('Network.requestWillBeSent', (e) => reqs.set(e.requestId, { path: new URL(e.request.url).pathname, bytes: 0 }));
+  cdp.on('Network.loadingFinished', (e) => { const r = reqs.get(e.requestId); if (r) r.bytes = e.encodedDataLength; });
   await cdp.send('Network.enable');
   await cdp.send('Network.emulateNetworkConditions', LINK);
   await cdp.send('Emulation.setCPUThrottlingRate', { rate: CPU_SLOWDOWN });
@@ -84,9 +76,6 @@ async function load(browser, port) {
   frozen = [...reqs.values()].map((r) => ({ ...r }));
   await page.waitForFunction(() => window.firstLoad.done, null, { timeout: 180000, polling: 100 });
   const marks = await page.evaluate(() => window.firstLoad);
-  // arrivals from chromium's network events (the page's resource timing misreads a throttled preload)
-  const end = (f) => (frozen.find((r) => f(r.path)) || {}).end;
-  Object.assign(marks, { plotly: end((p) => p.includes('plotly')), reply: end((p) => p === '/api/v1/compare') });
   await context.close();
   const sum = (f) => frozen.filter(f).reduce((s, r) => s + r.bytes, 0);
   return { ...marks, assets: sum((r) => !r.path.startsWith('/api/')), api: sum((r) => r.path.startsWith('/api/')), requests: frozen.length };
@@ -108,8 +97,7 @@ try {
   for (const s of Object.values(servers)) s.proc.kill('SIGTERM');
 }
 const rows = [
-  ['preset buttons, s', (r) => r.buttons / 1000, 2], ['Plotly arrived, s', (r) => r.plotly / 1000, 2],
-  ['first compare reply arrived, s', (r) => r.reply / 1000, 2], ['first plot, s', (r) => r.plot / 1000, 2], ['all plots (Done), s', (r) => r.done / 1000, 2],
+  ['preset buttons, s', (r) => r.buttons / 1000, 2], ['first plot, s', (r) => r.plot / 1000, 2], ['all plots (Done), s', (r) => r.done / 1000, 2],
   ['assets to first plot, kB', (r) => r.assets / 1000, 1], ['API replies to first plot, kB', (r) => r.api / 1000, 1],
   ['total to first plot, kB', (r) => (r.assets + r.api) / 1000, 1], ['requests to first plot', (r) => r.requests, 0],
 ];
