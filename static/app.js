@@ -27,6 +27,9 @@ import { loadPresets, selectPreset } from './presets.js';
 import { linkNote, openScenarioLink } from './links.js';
 import { initTabs, mapFromUrl } from './tabs.js';
 import { plotlyReady } from './plotly_ready.js';
+import { initPin } from './pin.js';
+import { showResults } from './results.js';
+import { showPrintScenario } from './print.js';
 
 app.encodeScenario = (req) => encodeScenario(req); // for the tests' links
 app.retryDelay = retryDelay; // for the browser tests
@@ -50,6 +53,8 @@ async function init() {
   initAnimation();
   initSharing();
   initCopyRequest();
+  // pinning or unpinning draws the run shown again, with or without the pinned one
+  initPin(() => { if (app.response) { showResults(app.response); showPrintScenario(app.shownRequest, app.response); } });
   initScenarioFiles();
   await loadPresets();
   // a second shared link pasted into this tab changes only the #... part

@@ -388,14 +388,14 @@ function trackingTraces(runs, names) {
   return [...targets, ...perWheel(runs, names, 'w')];
 }
 
-function gripTraces(runs) {
+// req: the request of the run drawn (its tyres' mu)
+function gripTraces(runs, names, req) {
   const e = runs.exact;
   if (!e) return [];
   const s = e.series;
   const out = [1, 2, 3, 4].map((i) => line(`μ_required${i} (M${i})`, 'exact', s.t, s[`mu_required${i}`],
     { line: { color: WHEEL_COLOR[i - 1], dash: WHEEL_DASH[i - 1], width: 1.6 } }));
-  const shown = app.shownRequest || app.request; // the run drawn, not the form's latest
-  const mu = shown && shown.friction && shown.friction.mu;
+  const mu = req && req.friction && req.friction.mu;
   if (mu !== undefined)
     out.push(line(`tyres' μ = ${mu}`, 'friction', [s.t[0], s.t[s.t.length - 1]], [mu, mu], { line: { color: '#666', dash: 'longdash', width: 2 } }));
   return out;
@@ -416,23 +416,32 @@ function figureFor(p) {
 // Ids of the drive plots drawn now (time plots: cursor and slip marker).
 export const drivePlotIds = () => [...document.querySelectorAll('#results .drive-fig .plot')].map((d) => d.id);
 
-// Draws the plots the response has and removes the others; `cfg(id)` is
-// the comparison's Plotly config for a plot (results.js).
-export function showDrivePlots(result, cfg) {
+// Whether a response has plot p.
+const hasPlot = (p, runs, names) => p.has(p.id === 'plot-grip' && runs.exact ? runs.exact.series : runs[names[0]].series);
+
+// The traces of the drive plots a response has, by plot id (a pinned run's, pin.js).
+export function driveTraces(result, req) {
   const runs = result.runs, names = MODELS.filter((m) => runs[m]);
-  const first = runs[names[0]].series;
+  return Object.fromEntries(DRIVE_PLOTS.filter((p) => hasPlot(p, runs, names)).map((p) => [p.id, p.traces(runs, names, req)]));
+}
+
+// Draws the plots the response has and removes the others; `cfg(id)` is
+// the comparison's Plotly config for a plot (results.js), `extra(id)` the
+// lines drawn after the run's own (the pinned run's).
+export function showDrivePlots(result, cfg, extra = () => []) {
+  const runs = result.runs, names = MODELS.filter((m) => runs[m]);
   for (const p of DRIVE_PLOTS) {
-    const wanted = p.has(p.id === 'plot-grip' && runs.exact ? runs.exact.series : first);
+    const wanted = hasPlot(p, runs, names);
     const el = $(p.id);
     if (!wanted) {
       if (el) { Plotly.purge(el); el.closest('figure').remove(); }
       continue;
     }
     figureFor(p);
-    const traces = p.traces(runs, names);
+    const traces = p.traces(runs, names, app.shownRequest || app.request); // the run drawn, not the form's latest
     const layout = baseLayout(p.title, 't (s)', p.y);
     if (!traces.length) layout.annotations = [{ text: 'Only the exact model has it', showarrow: false, xref: 'paper', yref: 'paper', x: 0.5, y: 0.5 }];
-    Plotly.react(p.id, traces, layout, cfg(p.id));
+    Plotly.react(p.id, [...traces, ...extra(p.id)], layout, cfg(p.id));
   }
   // in DRIVE_PLOTS' order, whichever run created them first
   const grid = document.querySelector('#results .plots');

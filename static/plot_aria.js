@@ -20,6 +20,10 @@ export function describePlot(id, xy = false) {
   if (!gd || !gd.data) return;
   const title = (gd.layout && gd.layout.title && gd.layout.title.text) || id;
   const unit = gd.layout && gd.layout.yaxis && gd.layout.yaxis.title ? ` (${gd.layout.yaxis.title.text || gd.layout.yaxis.title})` : '';
-  const lines = gd.data.filter((t) => t.type !== 'heatmap' && t.name).map((t) => traceText(t, xy)).filter(Boolean);
-  gd.setAttribute('aria-label', `${title}${xy ? '' : unit}. ${lines.length ? lines.join('; ') : 'No lines'}.`);
+  // a pinned run's muted lines (pin.js) come after the run's own, named as such
+  const isPinned = (t) => t.meta && t.meta.pinned, key = gd.data.find((t) => isPinned(t) && t.meta.key);
+  const text = (ts) => ts.filter((t) => t.type !== 'heatmap' && t.name).map((t) => traceText(isPinned(t) ? { ...t, name: t.meta.name } : t, xy)).filter(Boolean);
+  const lines = text(gd.data.filter((t) => !isPinned(t))), pinned = text(gd.data.filter((t) => isPinned(t) && !t.meta.key));
+  gd.setAttribute('aria-label', `${title}${xy ? '' : unit}. ${lines.length ? lines.join('; ') : 'No lines'}.` +
+    (key && pinned.length ? ` Drawn muted, ${key.name.replace(/<br>/g, ' ')}: ${pinned.join('; ')}.` : ''));
 }

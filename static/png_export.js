@@ -30,6 +30,12 @@ export const captionFromHeader = (header) => {
   return [...lines.filter((l) => !LONG.test(l)), ...lines.filter((l) => LONG.test(l))];
 };
 
+// Lines other modules add to every caption, after its first (the pinned
+// run, pin.js): addCaptionLines(() => [...]), asked at each export.
+const extraLines = [];
+export const addCaptionLines = (f) => { extraLines.push(f); };
+const withExtras = (lines) => [...lines.slice(0, 1), ...extraLines.flatMap((f) => f()), ...lines.slice(1)];
+
 // lines wrapped to width (px) in ctx's font, at most MAX_LINES
 function wrap(ctx, lines, width) {
   const out = [];
@@ -59,7 +65,7 @@ export async function exportCaptionedPng(gd, caption) {
   const ctx = cv.getContext('2d');
   const font = `${FONT_PX * scale}px sans-serif`, pad = PAD_PX * scale, lineH = FONT_PX * LINE * scale;
   ctx.font = font;
-  const lines = wrap(ctx, await caption(gd), img.width - 2 * pad);
+  const lines = wrap(ctx, withExtras(await caption(gd)), img.width - 2 * pad);
   gd.dataset.captionLines = JSON.stringify(lines); // the lines drawn, for the browser tests
   cv.width = img.width;
   cv.height = img.height + Math.ceil(2 * pad + lines.length * lineH);

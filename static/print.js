@@ -6,6 +6,7 @@ import { ROBOT } from './models.js';
 import { describeDrive } from './drive.js';
 import { timePlots } from './time_plots.js';
 import { initialText } from './provenance.js';
+import { pinnedPrintRows } from './pin.js';
 
 // The scenario as text, for the printed page (the form is not printed).
 export function showPrintScenario(req, result) {
@@ -17,6 +18,7 @@ export function showPrintScenario(req, result) {
     ...describeDrive(req), ['Robot', ROBOT.map(([k, unit]) => `${k} = ${robot[k]} ${unit}`).join(', ')],
     ['Initial state', initialText(req)], ['Time', `0 to ${req.t_end} s, ${Object.values(result.runs)[0].series.t.length} samples`],
     ['Solver', `${stats.method}, rtol ${stats.rtol}, atol ${stats.atol}`], ['Link', location.href],
+    ...pinnedPrintRows(req), // a pinned run drawn with it (pin.js)
   ];
   const box = $('print-scenario');
   box.textContent = '';

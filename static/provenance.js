@@ -3,11 +3,14 @@
 import { app } from './state.js';
 import { INITIAL } from './models.js';
 
+// The run an export is of: the one shown, unless told (the pinned run, pin.js).
+const shownRun = () => ({ request: app.shownRequest, response: app.response, presetId: app.shownPresetId });
+
 // What an exported file is, in its name: preset (or "scenario"), models, t_end.
-export function exportName(ext) {
-  const r = app.shownRequest;
+export function exportName(ext, run = shownRun()) {
+  const r = run.request;
   const short = { exact: 'exact', approximate: 'approx', approximate_nonholonomic: 'nonholo' };
-  return `mecanum-${app.shownPresetId || 'scenario'}-${r.models.map((m) => short[m] || m).join('-')}-t${r.t_end}s.${ext}`;
+  return `mecanum-${run.presetId || 'scenario'}-${r.models.map((m) => short[m] || m).join('-')}-t${r.t_end}s.${ext}`;
 }
 
 // The API's version, for the exports' provenance (its OpenAPI document).
@@ -26,10 +29,10 @@ export async function apiVersion() {
 export const initialText = (r) => INITIAL.map(([k, unit]) => `${k} = ${(r.initial && r.initial[k]) || 0} ${unit}`).join(', ');
 
 // "# " lines before the CSV: the scenario as JSON, so the file says what it is.
-export async function csvHeader() {
-  const r = app.shownRequest, first = Object.values(app.response.runs)[0];
+export async function csvHeader(run = shownRun()) {
+  const r = run.request, first = Object.values(run.response.runs)[0];
   return [`# ${await apiVersion()}, ${new Date().toISOString()}, ${location.origin}`,
-    `# models: ${r.models.join(', ')} (model column; reference ${app.response.reference})`,
+    `# models: ${r.models.join(', ')} (model column; reference ${run.response.reference})`,
     `# robot: ${JSON.stringify(first.robot)}`, `# initial: ${initialText(r)}`,
     `# time: 0 to ${r.t_end} s, ${first.series.t.length} samples`,
     ...['torques', 'drive', 'friction'].filter((k) => r[k]).map((k) => `# ${k}: ${JSON.stringify(r[k])}`),

@@ -8,10 +8,11 @@ import { maxAbs, noiseFloor, displacement, resolved } from './accuracy.js';
 import { gapBound } from './run_errors.js';
 import { baseLayout, plotConfig, line } from './plot_config.js';
 import { exportName } from './provenance.js';
-import { showDrivePlots, drivePlotIds, commandedPathTrace, slipMarkers, slipPathTrace, showSlipNote } from './drive.js';
+import { showDrivePlots, drivePlotIds, driveTraces, commandedPathTrace, slipMarkers, slipPathTrace, showSlipNote } from './drive.js';
 import { showRunNotes } from './run_notes.js';
 import { setFrame } from './animation.js';
 import { describePlot } from './plot_aria.js';
+import { pinnedOverlay, widenForPinned, showPinNote } from './pin.js';
 
 // A line of unresolved values is flat and says so in its name; when every
 // line on an axis is, the axis is fixed at +-floor and its title says so.
@@ -106,7 +107,6 @@ function divergenceTraces(result, { disp }) {
       lineResolved(`${LABEL[m]} |Δr|`, m, runs[m].series.t, gap[m].position),
       lineResolved(`${LABEL[m]} Δψ`, m, runs[m].series.t, gap[m].heading, { yaxis: 'y2', line: { color: COLOR[m], dash: 'dashdot', width: 2 } })];
   });
-  app.gapBounds = Object.fromEntries(Object.entries(gap).map(([m, g]) => [m, { position: g.position.floor, heading: g.heading.floor }])); // for the tests
   return { traces, gap };
 }
 
@@ -173,6 +173,21 @@ function showDivergenceSummary(result, gap) {
   $('summary').replaceChildren(...(list.children.length ? [list] : []));
 }
 
+// A run's traces of the fixed plots (tr, by RESULT_PLOTS name), with what
+// the notes need of them (gap, motion).
+function runTraces(result) {
+  const runs = result.runs, names = MODELS.filter((m) => runs[m]);
+  const motion = motionOf(runs, names);
+  const { traces: divergence, gap } = divergenceTraces(result, motion);
+  const tr = { ...bodyTraces(runs, names, motion), ...wheelTraces(runs, names), divergence };
+  tr.path.push(...slipPathTrace(result)); // where the exact robot first needs more grip (drive.js)
+  return { tr, gap, motion, names };
+}
+
+// Every plot's traces of a run by plot id: what a pinned run draws (pin.js).
+const tracesById = (result, request) => ({
+  ...Object.fromEntries(Object.entries(runTraces(result).tr).map(([p, t]) => [`plot-${p}`, t])), ...driveTraces(result, request) });
+
 // A plot's first drawing is painted before the next plot is drawn: on a slow
 // phone the first plot shows after one plot's work, not eight (issue 25).
 const painted = () => new Promise((r) => (document.hidden ? setTimeout(r) : requestAnimationFrame(() => setTimeout(r))));
@@ -182,20 +197,20 @@ let drawing = 0; // the latest showResults: an older one still painting stops
 // (a later run) completes before this returns; a first drawing resolves
 // once every plot is drawn.
 export async function showResults(result) {
-  const runs = result.runs, names = MODELS.filter((m) => runs[m]);
-  const motion = motionOf(runs, names);
-  const { traces: divergence, gap } = divergenceTraces(result, motion);
-  const tr = { ...bodyTraces(runs, names, motion), ...wheelTraces(runs, names), divergence };
-  tr.path.push(...slipPathTrace(result)); // where the exact robot first needs more grip (drive.js)
+  const runs = result.runs, { tr, gap, motion, names } = runTraces(result);
+  app.gapBounds = Object.fromEntries(Object.entries(gap).map(([m, g]) => [m, { position: g.position.floor, heading: g.heading.floor }])); // for the tests
   const layouts = resultLayouts(result, names, motion, tr);
+  // the pinned run, muted, after the shown run's lines: their indices, notes and axes are the shown run's
+  const pinned = pinnedOverlay(tracesById, app.shownRequest), over = (id) => pinned[id] || [];
   const mine = ++drawing;
   for (const p of RESULT_PLOTS) {
-    const first = !$(`plot-${p}`).data;
-    Plotly.react(`plot-${p}`, tr[p], layouts[p], plotConfigFor(`plot-${p}`));
+    const id = `plot-${p}`, first = !$(id).data;
+    Plotly.react(id, [...tr[p], ...over(id)], widenForPinned(layouts[p], over(id)), plotConfigFor(id));
     if (first) await painted();
     if (mine !== drawing) return; // a newer run is being drawn
   }
-  showDrivePlots(result, plotConfigFor); // voltages, currents, energy terms, tracking, grip (drive.js)
+  showDrivePlots(result, plotConfigFor, over); // voltages, currents, energy terms, tracking, grip (drive.js)
+  showPinNote(app.shownRequest);
   for (const id of [...RESULT_PLOTS.map((p) => `plot-${p}`), ...drivePlotIds()]) describePlot(id, id === 'plot-path');
   app.markers = slipMarkers(result); // kept on every time plot by moveCursors
   showSlipNote(result, app.shownRequest);

@@ -4,6 +4,7 @@
 import { $ } from './dom.js';
 import { app } from './state.js';
 import { MODELS, COLOR, LABEL, MODEL_DASH } from './models.js';
+import { pinnedPaths, MUTED_OPACITY } from './pin.js';
 
 export function drawRobots(i) {
   const cv = $('robot-view'), ctx = cv.getContext('2d');
@@ -15,6 +16,8 @@ export function drawRobots(i) {
   const first = runs[names[0]].series;
   const paths = names.map((m) => [runs[m].series.x, runs[m].series.y]);
   if ('x_cmd' in first) paths.push([first.x_cmd, first.y_cmd]);
+  const ghosts = pinnedPaths(); // a pinned run's whole paths, faint (pin.js)
+  paths.push(...ghosts.map((g) => [g.x, g.y]));
   for (const [xs, ys] of paths) {
     for (let k = 0; k < xs.length; k++) {
       x0 = Math.min(x0, xs[k]); x1 = Math.max(x1, xs[k]); y0 = Math.min(y0, ys[k]); y1 = Math.max(y1, ys[k]);
@@ -28,6 +31,7 @@ export function drawRobots(i) {
   ctx.fillStyle = '#fff'; ctx.fillRect(0, 0, cv.width, cv.height);
   drawGrid(ctx, cv, X, Y, x0, x1, y0, y1);
   if ('x_cmd' in first) drawCommand(ctx, X, Y, first, i);
+  drawGhosts(ctx, X, Y, ghosts);
   for (const m of names) { // trails
     const s = runs[m].series;
     ctx.strokeStyle = COLOR[m]; ctx.globalAlpha = 0.85; ctx.lineWidth = 2;
@@ -44,7 +48,24 @@ export function drawRobots(i) {
   drawBodyLabels(ctx, X(first.x[i]), Y(first.y[i]), first.psi[i], scale, runs[names[0]].robot);
   ctx.font = '14px system-ui, sans-serif';
   names.forEach((m, k) => { ctx.fillStyle = COLOR[m]; ctx.fillText(`■ ${LABEL[m]}`, 10, 20 + 18 * k); });
+  const keys = names.length + ('x_cmd' in first ? 1 : 0);
   if ('x_cmd' in first) { ctx.fillStyle = '#000'; ctx.fillText('+ commanded (dotted: its path)', 10, 20 + 18 * names.length); }
+  if (ghosts.length) { ctx.fillStyle = '#555'; ctx.fillText('faint wide lines: the pinned run', 10, 20 + 18 * keys); }
+}
+
+// The pinned run's paths, whole, wide and faint, in its models' colours and
+// line styles; app.ghosts says which, for the tests.
+function drawGhosts(ctx, X, Y, ghosts) {
+  ctx.globalAlpha = MUTED_OPACITY; ctx.lineWidth = 4;
+  for (const g of ghosts) {
+    ctx.strokeStyle = COLOR[g.model];
+    ctx.setLineDash({ solid: [], dash: [10, 8], dot: [3, 6] }[MODEL_DASH[g.model]]);
+    ctx.beginPath();
+    for (let k = 0; k < g.x.length; k++) (k ? ctx.lineTo(X(g.x[k]), Y(g.y[k])) : ctx.moveTo(X(g.x[k]), Y(g.y[k])));
+    ctx.stroke();
+  }
+  ctx.setLineDash([]); ctx.globalAlpha = 1;
+  app.ghosts = ghosts.map((g) => g.model);
 }
 
 // The whole commanded path, thin and dotted, and where the command puts
