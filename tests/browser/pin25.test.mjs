@@ -92,6 +92,9 @@ function assertMuted(plots, where) {
 }
 
 const shownTraces = (plots) => Object.fromEntries(Object.entries(plots).map(([id, p]) => [id, p.data.filter((t) => !(t.meta && t.meta.pinned))]));
+// Every sentence the comparison writes from its run.
+const notesOf = (page) => page.evaluate(() => Object.fromEntries([...document.querySelectorAll('#results .look, #summary, #slip-note, #results .explain')]
+  .map((e, k) => [e.id || `explain-${k}`, e.textContent])));
 const clearStatus = (page) => page.evaluate(() => { document.getElementById('status').textContent = ''; });
 async function runPreset(page, id) {
   await clearStatus(page);
@@ -140,7 +143,7 @@ for (const width of [390, 1280]) {
     const presets = Object.fromEntries((await page.evaluate(async () => (await (await fetch('/api/v1/presets')).json()).presets)).map((p) => [p.id, p]));
     // Figure 6 unpinned: what its plots are on their own
     await runPreset(page, 'figure6');
-    const alone = shownTraces(await readPlots(page));
+    const alone = shownTraces(await readPlots(page)), aloneNotes = await notesOf(page);
     const fig4 = await runPreset(page, 'figure4');
     await page.click('#pin');
     await page.waitForFunction(() => /^Pinned: Figures 4 and 5/.test(document.getElementById('pin-note').textContent));
@@ -175,8 +178,8 @@ for (const width of [390, 1280]) {
     assert.equal(await page.textContent('#pin-note'), 'Pinned: Figures 4 and 5 (4 s, 2001 samples), drawn in faint lines of the same colours on every plot ' +
       'and as faint paths in the top view. It stays while you run other scenarios, until Unpin or a page reload, and shared links do not carry it. ' +
       `Where this run differs, the pinned one has ${diffs.join(', ')}.`);
-    // the notes stay Figure 6's: the same as without the pin is checked by notes24; here they must not name Figure 4's spiral
-    assert.doesNotMatch(await page.textContent('#plot-path-note'), /spiral/);
+    // the notes, the summary and the explanation stay Figure 6's, word for word (notes24 checks them against its reply)
+    assert.deepEqual(await notesOf(page), aloneNotes);
     assert.deepEqual(await page.evaluate(() => window.mecanumApp.ghosts), MODELS, 'the top view draws the pinned paths');
     // exports: the PNG caption and the print name the pinned run; the CSV stays Figure 6's; the pinned run has its own
     const caption = await captionOf(page, 'plot-xy');
