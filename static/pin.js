@@ -16,8 +16,10 @@ import { csvOf } from './sharing.js';
 import { csvHeader, exportName, apiVersion } from './provenance.js';
 import { setStatus } from './status.js';
 import { pinnedDifferences, pinnedShort, wrapLegend } from './pin_text.js';
+import { exactReply } from './output_select.js';
 
-// {result, request, presetId, name, link, muted}: the pinned run and its
+// {result, request, sent, presetId, name, link, muted}: the pinned run (sent:
+// what the page POSTed for it, for its exact reply) and its
 // muted traces by plot id (made once, on its first draw: a live redraw
 // hands Plotly.react the same arrays again, which it does not recompute).
 let pin = null;
@@ -108,15 +110,17 @@ export function showPinNote(shown) {
     `shared links do not carry it. ${d.length ? `Where this run differs, the pinned one has ${d.join(', ')}.` : 'This run is the same scenario.'}`;
 }
 
-// The pinned run as a file, saying in it that it is the pinned one.
+// The pinned run as a file, saying in it that it is the pinned one; every
+// series at every digit (the reply held has only what the page draws).
 async function downloadPinned(kind) {
-  const run = { request: pin.request, response: pin.result, presetId: pin.presetId };
+  const full = await exactReply(pin.sent, pin.result);
+  const run = { request: pin.request, response: full, presetId: pin.presetId };
   const name = exportName(kind, run).replace(/^mecanum-/, 'mecanum-pinned-');
   const note = `the pinned run (${pin.name}), drawn muted on the page: not the run the page shows`;
   if (kind === 'csv') {
-    download(name, new Blob([`# this file: ${note}\n`, await csvHeader(run), csvOf(pin.result)], { type: 'text/csv' }));
+    download(name, new Blob([`# this file: ${note}\n`, await csvHeader(run), csvOf(full)], { type: 'text/csv' }));
   } else {
-    const doc = { generator: await apiVersion(), this_file: note, link: pin.link, request: pin.request, response: pin.result };
+    const doc = { generator: await apiVersion(), this_file: note, link: pin.link, request: pin.request, response: full };
     download(name, new Blob([JSON.stringify(doc)], { type: 'application/json' }));
   }
 }
@@ -125,7 +129,8 @@ async function downloadPinned(kind) {
 export function initPin(redraw) {
   $('pin').addEventListener('click', () => {
     if (!app.response) { setStatus('Run a scenario first.', 'error'); return; }
-    pin = { result: app.response, request: app.shownRequest, presetId: app.shownPresetId, name: presetName(app.shownPresetId), link: app.shownLink, muted: null };
+    pin = { result: app.response, request: app.shownRequest, sent: app.shownSent, presetId: app.shownPresetId,
+      name: presetName(app.shownPresetId), link: app.shownLink, muted: null };
     redraw();
   });
   $('unpin').addEventListener('click', () => { pin = null; redraw(); $('pin').focus(); });

@@ -197,8 +197,11 @@ for (const width of [390, 1280]) {
     assert.equal(prow.length, 1 + 3 * e.t.length);
     const at = prow[1 + 1000].split(',');
     for (const c of ['t', 'x', 'y', 'psi', 'w2']) assert.equal(Number(at[head.indexOf(c)]), e[c][1000], `pinned CSV ${c} at sample 1000`);
+    // every series, as downloads are (the reply the page holds has only those it draws)
+    for (const c of ['v_xi', 'omega', 'M1']) assert.ok(head.includes(c), `pinned CSV has ${c}`);
     const pjson = JSON.parse((await downloadText(page, '#pinned-json')).text);
     assert.deepEqual(pjson.request, presets.figure4.request);
+    assert.ok('v_xi' in pjson.response.runs.exact.series && !('output' in pjson.request));
     assert.match(pjson.this_file, /pinned run/);
     // screenshots: the pin bar and the overlaid plots
     await page.locator('.pin-bar').scrollIntoViewIfNeeded();
