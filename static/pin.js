@@ -78,7 +78,6 @@ export function widenForPinned(layout, traces) {
     if (lo >= a.range[0] && hi <= a.range[1]) continue;
     const pad = 0.05 * (hi - lo), wide = { ...a, range: [lo - pad, hi + pad] };
     delete wide.tickvals; delete wide.ticktext; // the one tick at the shown run's value
-    if (a.title && a.title.text) wide.title = { ...a.title, text: a.title.text.replace(/zero to solver accuracy$/, 'zero to solver accuracy in this run') };
     layout[ax] = wide;
   }
   return layout;
