@@ -52,14 +52,15 @@ function watchQueue(say, id) {
 const requestId = () => btoa(String.fromCharCode(...crypto.getRandomValues(new Uint8Array(16))))
   .replace(/\+/g, '-').replace(/\//g, '_').replace(/=+$/, '');
 
-export async function post(path, body, accept, say = (t) => setStatus(t, 'busy')) {
+// headers: more request headers (live mode's X-Live-Session, live.js).
+export async function post(path, body, accept, say = (t) => setStatus(t, 'busy'), headers = {}) {
   for (let attempt = 1; ; attempt++) {
     const id = requestId();
     const stop = watchQueue(say, id);
     let resp;
     try {
       resp = await fetch(path, {
-        method: 'POST', body, headers: { 'Content-Type': 'application/json', Accept: accept || 'application/json', 'X-Request-Id': id },
+        method: 'POST', body, headers: { 'Content-Type': 'application/json', Accept: accept || 'application/json', 'X-Request-Id': id, ...headers },
       });
     } finally {
       stop();

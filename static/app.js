@@ -27,6 +27,7 @@ import { loadPresets, selectPreset } from './presets.js';
 import { linkNote, openScenarioLink } from './links.js';
 import { initTabs, mapFromUrl } from './tabs.js';
 import { plotlyReady } from './plotly_ready.js';
+import { initLivePanel } from './live_panel.js';
 
 app.encodeScenario = (req) => encodeScenario(req); // for the tests' links
 app.retryDelay = retryDelay; // for the browser tests
@@ -48,6 +49,7 @@ async function init() {
   $('scenario').addEventListener('input', () => markStale('These plots show the previous run: the form was edited since. Press Run to update them.'));
   $('scenario').addEventListener('submit', (e) => { e.preventDefault(); app.presetId = null; runScenario(); });
   initAnimation();
+  initLivePanel();
   initSharing();
   initCopyRequest();
   initScenarioFiles();

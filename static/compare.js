@@ -41,7 +41,9 @@ function showInputProblems() {
   first[0].focus();
 }
 
-export async function runScenario() {
+// live: { headers } for a live session's release run (live_panel.js): its
+// reply may be superseded (409) by the next drag, which then draws instead.
+export async function runScenario(live) {
   clearFieldErrors();
   inputProblems.clear();
   const full = readRequest();
@@ -64,9 +66,10 @@ export async function runScenario() {
   try {
     const [path, body] = endpointFor(req);
     const sent = { path, body: toJSON({ ...body, output: outputFor() }) }; // only the series the page reads
-    const resp = await post(path, sent.body);
+    const resp = await post(path, sent.body, undefined, undefined, live && live.headers);
     if (!resp.ok) {
       const e = await errorOf(resp);
+      if (live && resp.status === 409 && e.code === 'superseded') return; // a newer drag of this page's session
       // the step cap: at t_end for torques, at the method for a (stiff) drive
       const field = e.code === 'step_limit' ? (req.drive ? 'solver.method' : 't_end') : e.field;
       const msg = humanMessage(e);
@@ -88,6 +91,7 @@ export async function runScenario() {
     clearCopied();
     showPrintScenario(req, result);
     clearStale();
+    $('results').dispatchEvent(new Event('run-shown')); // the live panel reads the form again (live_panel.js)
     const n = Object.keys(result.runs).length;
     const first = Object.values(result.runs)[0];
     setStatus(`Done: ${n} model${n > 1 ? 's' : ''}, ${first.series.t.length} samples over ${req.t_end} s.`);

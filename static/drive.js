@@ -417,8 +417,9 @@ function figureFor(p) {
 export const drivePlotIds = () => [...document.querySelectorAll('#results .drive-fig .plot')].map((d) => d.id);
 
 // Draws the plots the response has and removes the others; `cfg(id)` is
-// the comparison's Plotly config for a plot (results.js).
-export function showDrivePlots(result, cfg) {
+// the comparison's Plotly config for a plot (results.js); want(id) and
+// shapes(id): which plots to draw now, with which shapes (live mode).
+export function showDrivePlots(result, cfg, want = () => true, shapes = () => undefined) {
   const runs = result.runs, names = MODELS.filter((m) => runs[m]);
   const first = runs[names[0]].series;
   for (const p of DRIVE_PLOTS) {
@@ -429,9 +430,11 @@ export function showDrivePlots(result, cfg) {
       continue;
     }
     figureFor(p);
+    if (!want(p.id)) continue;
     const traces = p.traces(runs, names);
     const layout = baseLayout(p.title, 't (s)', p.y);
     if (!traces.length) layout.annotations = [{ text: 'Only the exact model has it', showarrow: false, xref: 'paper', yref: 'paper', x: 0.5, y: 0.5 }];
+    if (shapes(p.id)) layout.shapes = shapes(p.id);
     Plotly.react(p.id, traces, layout, cfg(p.id));
   }
   // in DRIVE_PLOTS' order, whichever run created them first

@@ -176,12 +176,14 @@ function showDivergenceSummary(result, gap) {
 // A plot's first drawing is painted before the next plot is drawn: on a slow
 // phone the first plot shows after one plot's work, not eight (issue 25).
 const painted = () => new Promise((r) => (document.hidden ? setTimeout(r) : requestAnimationFrame(() => setTimeout(r))));
-let drawing = 0; // the latest showResults: an older one still painting stops
+let drawing = 0; // the latest drawing: an older one still painting stops
 
-// Draws the run.  Plots drawn before are redrawn at once, so that a redraw
-// (a later run) completes before this returns; a first drawing resolves
-// once every plot is drawn.
-export async function showResults(result) {
+// The plots of a run, those whose id want(id) accepts (live mode, live.js,
+// redraws the ones on screen while a slider moves); adjust(id, layout):
+// live mode's changes to a plot's layout before it is drawn.  Plots drawn
+// before are redrawn at once (a live redraw never waits); a first drawing
+// resolves once every plot is drawn; null when a newer drawing took over.
+export async function drawPlots(result, want = () => true, adjust = () => {}) {
   const runs = result.runs, names = MODELS.filter((m) => runs[m]);
   const motion = motionOf(runs, names);
   const { traces: divergence, gap } = divergenceTraces(result, motion);
@@ -190,13 +192,25 @@ export async function showResults(result) {
   const layouts = resultLayouts(result, names, motion, tr);
   const mine = ++drawing;
   for (const p of RESULT_PLOTS) {
-    const first = !$(`plot-${p}`).data;
-    Plotly.react(`plot-${p}`, tr[p], layouts[p], plotConfigFor(`plot-${p}`));
+    const id = `plot-${p}`;
+    if (!want(id)) continue;
+    adjust(id, layouts[p]);
+    const first = !$(id).data;
+    Plotly.react(id, tr[p], layouts[p], plotConfigFor(id));
     if (first) await painted();
-    if (mine !== drawing) return; // a newer run is being drawn
+    if (mine !== drawing) return null; // a newer run is being drawn
   }
-  showDrivePlots(result, plotConfigFor); // voltages, currents, energy terms, tracking, grip (drive.js)
-  for (const id of [...RESULT_PLOTS.map((p) => `plot-${p}`), ...drivePlotIds()]) describePlot(id, id === 'plot-path');
+  showDrivePlots(result, plotConfigFor, want, adjust); // voltages, currents, energy terms, tracking, grip (drive.js)
+  for (const id of [...RESULT_PLOTS.map((p) => `plot-${p}`), ...drivePlotIds()]) if (want(id)) describePlot(id, id === 'plot-path');
+  return { names, motion, gap };
+}
+
+// Draws the run, and writes its notes.
+export async function showResults(result) {
+  const runs = result.runs;
+  const drawn = await drawPlots(result);
+  if (!drawn) return;
+  const { names, motion, gap } = drawn;
   app.markers = slipMarkers(result); // kept on every time plot by moveCursors
   showSlipNote(result, app.shownRequest);
   showRunNotes(result, app.shownRequest, gap, motion.still); // each note from this run (run_notes.js)
