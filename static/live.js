@@ -4,7 +4,8 @@
 // LIVE_SAMPLES samples; the server answers a request that a newer one of the
 // session replaced with 409 superseded, which is ignored.  Fetches are not
 // aborted (the server supersedes them).  A reply is drawn only when it is
-// newer than the last one drawn and no release has happened since; only
+// newer than the last one drawn and no release has happened since, at the
+// next animation frame (the newest reply by then); only
 // the plots on screen are redrawn (the others are dimmed until the release
 // run, live_panel.js, redraws everything).
 import { $ } from './dom.js';
@@ -27,7 +28,8 @@ export const liveHeaders = () => ({ 'X-Live-Session': SESSION });
 // seq: the last sent; drawn: the newest drawn; generation: bumped by each
 // release, so that no drag reply is drawn over the release run; log: one
 // entry per send (for the tests and bench/live_drag.mjs), the last 4000.
-const live = { session: SESSION, seq: 0, drawn: 0, generation: 0, pending: null, timer: null, lastSend: -Infinity, log: [], draws: 0 };
+// ready: the newest reply waiting for the next animation frame.
+const live = { session: SESSION, seq: 0, drawn: 0, generation: 0, pending: null, timer: null, lastSend: -Infinity, log: [], draws: 0, ready: null, frame: 0 };
 app.live = live;
 let hooks = { drawn: () => {}, failed: () => {} };
 
@@ -86,12 +88,26 @@ async function send(state, seq, gen) {
     e = { code: 'connection', message: err.message };
   }
   if (e && resp && resp.status === 409 && e.code === 'superseded') { entry.outcome = 'superseded'; return; }
+  if (live.ready && live.ready.entry.seq > seq) { entry.outcome = 'skipped'; return; } // a newer reply waits for the frame
   if (!fresh(seq, gen)) { entry.outcome = 'old'; return; } // a newer reply is drawn, or the drag was released
   if (e) { entry.outcome = 'error'; hooks.failed(e, resp ? resp.status : 0); return; }
   const data = await resp.json();
   if (!fresh(seq, gen)) { entry.outcome = 'old'; return; }
-  live.drawn = seq;
-  draw(data.runs ? data : { reference: data.model, runs: { [data.model]: data }, divergence: {} }, entry);
+  // drawn at the next frame, unless a newer reply comes before it: a draw
+  // costs more than a reply's interval on a slow machine, and a queue of
+  // draws would only add lag
+  if (live.ready) live.ready.entry.outcome = 'skipped';
+  live.ready = { result: data.runs ? data : { reference: data.model, runs: { [data.model]: data }, divergence: {} }, entry, gen };
+  if (!live.frame) live.frame = requestAnimationFrame(drawReady);
+}
+
+function drawReady() {
+  const { result, entry, gen } = live.ready;
+  live.ready = null;
+  live.frame = 0;
+  if (!fresh(entry.seq, gen)) { entry.outcome = 'old'; return; }
+  live.drawn = entry.seq;
+  draw(result, entry);
 }
 
 // A plot or the top view counts as on screen when any of it is below the

@@ -2,7 +2,8 @@
 // torques (or voltages, or the commanded twist, by the form's drive) and
 // J1, J2, m1, which edit the scenario the form holds.  While one moves, the
 // plots follow (live.js); on release (the slider's change event, and no
-// input for RELEASE_MS: a held arrow key is one drag) its value goes into the
+// input for RELEASE_MS: a held arrow key is one drag; or a pointer or key let
+// go, as a drag back to its start fires no change) its value goes into the
 // form and a normal Run draws the scenario at its own samples, with the
 // notes, and puts it in the URL.  The panel sticks to the top of the
 // results, so the plots stay in view under a finger.
@@ -194,4 +195,7 @@ export function initLivePanel() {
   $('scenario').addEventListener('change', refresh);
   $('results').addEventListener('run-shown', refresh);
   setLiveHooks({ drawn, failed });
+  // a drag that ends where it began fires no change event: the finger or
+  // button let go (anywhere), or a key let go, ends it too
+  for (const ev of ['pointerup', 'pointercancel', 'keyup']) window.addEventListener(ev, () => { if (drag) scheduleRelease(); });
 }

@@ -188,3 +188,29 @@ test('390 px by touch: a finger drags M2 and the plots follow', async () => {
   assert.deepEqual(problems, []);
   await context.close();
 });
+
+test('with a motor drive the sliders are the voltages, or the commanded twist, and move what is sent', async () => {
+  const { page, context, problems } = await openPage();
+  await waitDone(page);
+  await openLive(page, 1280);
+  for (const [kind, field, labels, at] of [
+    ['voltage', 'drive.voltage.values[0]', ['V1', 'V2', 'V3', 'V4'], (r) => r.drive.voltage.values[0]],
+    ['command', 'drive.command.twist.values[0]', ['v_ξ forward', 'v_η to the left', 'ω turning'], (r) => r.drive.command.twist.values[0]]]) {
+    await page.selectOption('#drive-kind', kind);
+    const names = await page.$$eval('#live-sliders .live-slider > span', (l) => l.map((s) => s.textContent));
+    assert.deepEqual(names, [...labels, 'm1', 'J1', 'J2'], `${kind}: the sliders`);
+    const sel = `#live-sliders input[data-live-field="${field}"]`;
+    await page.focus(sel);
+    await page.evaluate(() => { document.getElementById('status').textContent = ''; });
+    const before = Number(await page.inputValue(sel));
+    await page.keyboard.press('ArrowLeft'); // the voltage starts at the top of its range, 12 V
+    const v = +Number(await page.inputValue(sel)).toPrecision(10);
+    assert.ok(v < before, `${kind}: the key moved the slider`);
+    await page.waitForFunction((want) => window.mecanumApp.live.log.some((e) => e.value === want && e.outcome), v, { timeout: 30000 });
+    await released(page);
+    assert.equal(at(await page.evaluate(() => window.mecanumApp.live.log[window.mecanumApp.live.log.length - 1].body)), v, `${kind}: the value sent`);
+    assert.equal(at(await page.evaluate(() => window.mecanumApp.shownRequest)), v, `${kind}: the run shown`);
+  }
+  assert.deepEqual(problems, []);
+  await context.close();
+});
