@@ -17,6 +17,7 @@ import { compactRequest } from './scenario.js';
 import { inputProblems } from './form_numbers.js';
 import { humanField, humanMessage } from './field_names.js';
 import { setStatus } from './status.js';
+import { showFieldError } from './field_errors.js';
 import { runScenario } from './compare.js';
 import { liveInput, liveRelease, liveHeaders, setLiveHooks, LIVE_SAMPLES } from './live.js';
 
@@ -122,7 +123,7 @@ async function release() {
   const done = drag;
   drag = null;
   liveRelease();
-  for (const input of done.moved) fieldEl(input.dataset.liveField).value = input.value === '' ? '' : String(sliderValue(input));
+  for (const input of done.moved) fieldEl(input.dataset.liveField).value = String(sliderValue(input));
   say(`Running the full scenario (${done.req.samples} samples)…`, 'busy');
   await runScenario({ headers: liveHeaders() });
   if (drag) return; // a new drag began meanwhile: it draws, and releases in turn
@@ -156,6 +157,7 @@ function failed(e, status) {
     : `${status === 503 ? 'Server busy' : 'The server refused the scenario'}: ${msg}${e.field ? ` (field ${humanField(e.field)})` : ''}`;
   say(`Not updated: ${text}`, 'error');
   setStatus(text, 'error');
+  if (e.field) showFieldError(e.field, msg);
 }
 
 // The sliders of the form's scenario, read again (after a run, an edit).

@@ -53,7 +53,7 @@ set_tests_properties(test_server PROPERTIES TIMEOUT 300)
 add_test(NAME test_browser COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/browser/run.sh
          $<TARGET_FILE:mecanum-server> ${CMAKE_SOURCE_DIR}/static ${CMAKE_BINARY_DIR}/artifacts)
 # Skips (77) without chromium or node_modules; MECANUM_REQUIRE_BROWSER=1 (CI) fails instead.
-set_tests_properties(test_browser PROPERTIES TIMEOUT 1500 SKIP_RETURN_CODE 77) # a hang detector: the suite grew to 13 files (about 1500 s at load 25 here, a third of that quiet)
+set_tests_properties(test_browser PROPERTIES TIMEOUT 1800 SKIP_RETURN_CODE 77) # a hang detector: the suite grew to 14 files (live25 adds about 200 s at load 15)
 
 # api/openapi.json: Spectral and Redocly lint it, Prism's proxy checks the
 # server's replies against it; each also finds a seeded defect (--self-test).

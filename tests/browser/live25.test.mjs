@@ -8,8 +8,11 @@
 import { test } from 'node:test';
 import assert from 'node:assert/strict';
 import { join } from 'node:path';
-import { openPage, waitDone, ARTIFACTS, port } from './harness.mjs';
+import { openPage, waitDone, ARTIFACTS, port, metric } from './harness.mjs';
 
+// Chromium logs each 4xx as a console error without its URL; a 409 is a live
+// request superseded by a newer one of the session, which the page ignores.
+const real = (problems) => problems.filter((p) => !/status of 409/.test(p));
 const M1 = '#live-sliders input[data-live-field="torques.values[0]"]';
 const fmt = (v) => String(+v.toPrecision(4));
 const sliderValue = (page) => page.$eval(M1, (i) => +Number(i.value).toPrecision(10));
@@ -78,8 +81,9 @@ const released = (page) => page.waitForFunction(() => /^Done/.test(document.getE
 
 // After the release: the form and the link hold the slider's value, and the
 // plots are those a normal Run of the form draws.
-async function checkRelease(page, v) {
+async function checkRelease(page, v, shot) {
   await released(page);
+  if (shot) await page.screenshot({ path: join(ARTIFACTS, shot) }); // before Run below scrolls to its button
   assert.equal(Number(await page.inputValue('[data-field="torques.values[0]"]')), v, 'the form follows the slider');
   const shown = await page.evaluate(() => ({ req: window.mecanumApp.shownRequest, hash: location.hash, samples: Object.values(window.mecanumApp.response.runs)[0].series.t.length }));
   assert.equal(shown.req.torques.values[0], v);
@@ -124,9 +128,10 @@ for (const width of [1280, 390]) {
     assert.equal(draws[draws.length - 1].value, v, 'the last value drawn is the slider\'s');
     await page.evaluate(() => { document.getElementById('status').textContent = ''; });
     await page.mouse.up();
-    await checkRelease(page, v);
-    await page.screenshot({ path: join(ARTIFACTS, `live-released-${width}.png`) });
-    assert.deepEqual(problems, []);
+    await checkRelease(page, v, `live-released-${width}.png`);
+    assert.ok(await metric(port, 'mecanum_live_requests_total') >= draws.length, 'the server counted the live requests');
+    assert.equal(await metric(port, 'mecanum_live_running_max'), 1, 'never more than one request of the session ran at once');
+    assert.deepEqual(real(problems), []);
     await context.close();
   });
 }
@@ -150,7 +155,7 @@ test('390 px: the keyboard moves a slider step by step, each step sent live and 
     await checkRelease(page, v);
     await page.focus(M1); // checkRelease pressed Run
   }
-  assert.deepEqual(problems, []);
+  assert.deepEqual(real(problems), []);
   await context.close();
 });
 
@@ -185,7 +190,7 @@ test('390 px by touch: a finger drags M2 and the plots follow', async () => {
   await waitDone(page);
   assert.equal(Number(await page.inputValue('[data-field="torques.values[1]"]')), +v.toPrecision(10));
   await page.screenshot({ path: join(ARTIFACTS, 'live-touch-390.png') });
-  assert.deepEqual(problems, []);
+  assert.deepEqual(real(problems), []);
   await context.close();
 });
 
@@ -211,6 +216,47 @@ test('with a motor drive the sliders are the voltages, or the commanded twist, a
     assert.equal(at(await page.evaluate(() => window.mecanumApp.live.log[window.mecanumApp.live.log.length - 1].body)), v, `${kind}: the value sent`);
     assert.equal(at(await page.evaluate(() => window.mecanumApp.shownRequest)), v, `${kind}: the run shown`);
   }
-  assert.deepEqual(problems, []);
+  assert.deepEqual(real(problems), []);
+  await context.close();
+});
+
+test('a heavy scenario: a drag faster than the solves has its stale requests superseded, quietly, and ends on the final value', async () => {
+  // 3 models over 30 s of a 5 Hz sine at rtol 1e-12: about a second a solve here (0.9 s at load 20), so 40 ms sends overtake each other
+  const heavy = { models: ['exact', 'approximate', 'approximate_nonholonomic'], t_end: 30, samples: 201, solver: { rtol: 1e-12, atol: 1e-14 },
+    torques: { type: 'sine', offset: [0.05, 0.25, -0.05, 0.2], amplitude: [0.1, 0.1, 0.1, 0.1], frequency: [5, 5, 5, 5], phase: [0, 0, 0, 0] } };
+  const { page, context, problems } = await openPage();
+  await waitDone(page);
+  const link = await page.evaluate((r) => window.mecanumApp.encodeScenario(r), heavy);
+  await page.evaluate(() => { document.getElementById('status').textContent = ''; });
+  await page.evaluate((h) => { location.hash = `#scenario=${h}`; }, link);
+  await waitDone(page);
+  const before = { queued: await metric(port, 'mecanum_live_superseded_total{phase="queued"}'), running: await metric(port, 'mecanum_live_superseded_total{phase="running"}') };
+  await openLive(page, 1280);
+  assert.match(await page.textContent('#live-profile-note'), /need a constant profile: this scenario's is sine/);
+  const sel = '#live-sliders input[data-live-field="robot.J1"]';
+  const box = await page.locator(sel).boundingBox();
+  const y = box.y + box.height / 2;
+  await page.mouse.move(box.x + 2, y);
+  await page.mouse.down();
+  for (let k = 0; k <= 20; k++) {
+    await page.mouse.move(box.x + 2 + (box.width - 4) * k / 20, y);
+    await page.waitForTimeout(40); // a student's pace; the page sends on its own 40 ms clock
+  }
+  const v = +Number(await page.inputValue(sel)).toPrecision(10);
+  // the last value sent has its answer (drawn, or overtaken by the release)
+  await page.waitForFunction((want) => window.mecanumApp.live.log.some((e) => e.value === want && e.outcome), v, { timeout: 60000 });
+  await page.evaluate(() => { document.getElementById('status').textContent = ''; });
+  await page.mouse.up();
+  await page.waitForFunction(() => /^Done/.test(document.getElementById('status').textContent) &&
+    !document.getElementById('results').classList.contains('live-dragging'), null, { timeout: 60000 });
+  const log = await page.evaluate(() => window.mecanumApp.live.log.map((e) => e.outcome));
+  const superseded = log.filter((o) => o === 'superseded').length;
+  assert.ok(superseded > 0, `some requests were superseded: ${JSON.stringify(log)}`);
+  const after = { queued: await metric(port, 'mecanum_live_superseded_total{phase="queued"}'), running: await metric(port, 'mecanum_live_superseded_total{phase="running"}') };
+  assert.ok(after.queued + after.running - before.queued - before.running >= superseded, `the server counted them: ${JSON.stringify([before, after])}`);
+  assert.equal(await metric(port, 'mecanum_live_running_max'), 1, 'one request of the session at a time');
+  assert.equal(await page.textContent('#status').then((t) => /superseded/i.test(t)), false, 'a superseded request is not reported');
+  assert.equal(await page.evaluate(() => window.mecanumApp.shownRequest.robot.J1), v, 'the run shown has the final value');
+  assert.deepEqual(real(problems), []);
   await context.close();
 });
