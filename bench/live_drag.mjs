@@ -5,10 +5,12 @@
 // Debian's chromium via playwright-core (tests/browser/node_modules), the
 // laptop viewport 1280 x 800, against a mecanum-server it starts.
 //
-//   node bench/live_drag.mjs [--repeat 3]
+//   node bench/live_drag.mjs [--repeat 2]
 //   MECANUM_SERVER (default build-dev/server/mecanum-server), MECANUM_STATIC (static/)
 //
-// Prints, per view (what is on screen under the live panel) and repeat:
+// Prints, per view (what is on screen under the live panel), layout (the
+// page's drag redraw, or a full run's layout with legend and automargins)
+// and repeat:
 // redraws per second over the drag, the lag's median and p95, the sends and
 // their outcomes (drawn, superseded by the server, too old to draw), then
 // the server's mecanum_live_* metrics and `uptime`.
@@ -22,7 +24,7 @@ const root = join(dirname(fileURLToPath(import.meta.url)), '..');
 const { chromium } = await import(join(root, 'tests/browser/node_modules/playwright-core/index.mjs'));
 const SERVER = process.env.MECANUM_SERVER || join(root, 'build-dev/server/mecanum-server');
 const STATIC = process.env.MECANUM_STATIC || join(root, 'static');
-const repeat = Number((process.argv.indexOf('--repeat') > 0 && process.argv[process.argv.indexOf('--repeat') + 1]) || 3);
+const repeat = Number((process.argv.indexOf('--repeat') > 0 && process.argv[process.argv.indexOf('--repeat') + 1]) || 2);
 const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
 
 async function startServer() {
@@ -81,15 +83,17 @@ try {
   await page.waitForFunction(() => /^Done/.test(document.getElementById('status').textContent), null, { timeout: 60000 });
   await page.click('#live-toggle');
   await page.evaluate(() => document.getElementById('results').addEventListener('live-drawn', (e) => window.benchDraws.push(e.detail)));
-  console.log('view               | repeat | drag ms | redraws | per s | lag median ms | lag p95 ms | drawn on screen | sends: outcomes');
-  for (const [name, id] of Object.entries(VIEWS)) {
+  console.log('view               | layout   | repeat | drag ms | redraws | per s | lag median ms | lag p95 ms | drawn on screen | sends: outcomes');
+  for (const [name, id] of Object.entries(VIEWS)) for (const layout of ['live', 'full']) {
+    // live: the page's drag redraw (fixed margins, no legend); full: as a full run lays a plot out
+    await page.evaluate((full) => { window.mecanumApp.liveGeometry = !full; }, layout === 'full');
     for (let k = 0; k < repeat; k++) {
       await page.evaluate((pid) => {
         const panel = document.getElementById('live'), el = document.getElementById(pid);
         window.scrollTo(0, window.scrollY + el.getBoundingClientRect().top - panel.offsetHeight - 8);
       }, id);
       const r = await dragOnce(page);
-      console.log(`${name.padEnd(18)} | ${k + 1}      | ${r.dragMs}    | ${String(r.n).padStart(7)} | ${r.perSecond.toFixed(1).padStart(5)} | ${r.median.toFixed(0).padStart(13)} | ${r.p95.toFixed(0).padStart(10)} | ${r.plots} | ${r.sent}: ${JSON.stringify(r.outcomes)}`);
+      console.log(`${name.padEnd(18)} | ${layout.padEnd(8)} | ${k + 1}      | ${r.dragMs}    | ${String(r.n).padStart(7)} | ${r.perSecond.toFixed(1).padStart(5)} | ${r.median.toFixed(0).padStart(13)} | ${r.p95.toFixed(0).padStart(10)} | ${r.plots} | ${r.sent}: ${JSON.stringify(r.outcomes)}`);
     }
   }
   const metrics = (await (await fetch(`http://127.0.0.1:${port}/metrics`)).text()).split('\n').filter((l) => l.startsWith('mecanum_live_'));

@@ -418,8 +418,8 @@ export const drivePlotIds = () => [...document.querySelectorAll('#results .drive
 
 // Draws the plots the response has and removes the others; `cfg(id)` is
 // the comparison's Plotly config for a plot (results.js); want(id) and
-// shapes(id): which plots to draw now, with which shapes (live mode).
-export function showDrivePlots(result, cfg, want = () => true, shapes = () => undefined) {
+// adjust(id, layout): which plots to draw now, changed how (live mode).
+export function showDrivePlots(result, cfg, want = () => true, adjust = () => {}) {
   const runs = result.runs, names = MODELS.filter((m) => runs[m]);
   const first = runs[names[0]].series;
   for (const p of DRIVE_PLOTS) {
@@ -434,7 +434,7 @@ export function showDrivePlots(result, cfg, want = () => true, shapes = () => un
     const traces = p.traces(runs, names);
     const layout = baseLayout(p.title, 't (s)', p.y);
     if (!traces.length) layout.annotations = [{ text: 'Only the exact model has it', showarrow: false, xref: 'paper', yref: 'paper', x: 0.5, y: 0.5 }];
-    if (shapes(p.id)) layout.shapes = shapes(p.id);
+    adjust(p.id, layout);
     Plotly.react(p.id, traces, layout, cfg(p.id));
   }
   // in DRIVE_PLOTS' order, whichever run created them first

@@ -131,11 +131,27 @@ function drawTopView(result, i) {
   try { drawRobots(i); } finally { app.response = held; }
 }
 
+// While dragging, a plot keeps the margins its last full draw computed and
+// draws no legend (it is back on release): Plotly's legend and automargin
+// passes are half of a redraw's cost, and fixed margins keep the plot
+// from shifting under the finger.  app.liveGeometry = false: redraw as a
+// full run does (bench/live_drag.mjs compares the two).
+function keepGeometry(id, layout) {
+  const size = $(id)._fullLayout && $(id)._fullLayout._size;
+  if (!size) return;
+  layout.margin = { l: size.l, r: size.r, t: size.t, b: size.b, autoexpand: false };
+  layout.showlegend = false;
+  for (const k of Object.keys(layout)) if (/^[xy]axis\d*$/.test(k)) layout[k].automargin = false;
+}
+
 function draw(result, entry) {
   const plots = [...document.querySelectorAll('#results .plot')];
   const want = new Set(plots.filter(onScreen).map((p) => p.id));
   const frame = frameAt(result), markers = slipMarkers(result), time = new Set(timePlots());
-  drawPlots(result, (id) => want.has(id), (id) => (time.has(id) ? [...markers, cursorShape(frame.t)] : undefined));
+  drawPlots(result, (id) => want.has(id), (id, layout) => {
+    if (time.has(id)) layout.shapes = [...markers, cursorShape(frame.t)];
+    if (app.liveGeometry !== false) keepGeometry(id, layout);
+  });
   for (const p of plots) p.closest('figure').classList.toggle('live-behind', !want.has(p.id));
   const view = $('robot-view');
   const viewShown = onScreen(view);
