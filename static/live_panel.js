@@ -189,7 +189,7 @@ export function initLivePanel() {
   panel.innerHTML = '<button type="button" id="live-toggle" aria-expanded="false" aria-controls="live-body">Live: drag to explore</button>' +
     '<div id="live-body" hidden><p class="hint">Drag a slider (or use the arrow keys): the plots on screen follow at once, at ' +
     `${LIVE_SAMPLES} samples; when you let go, the scenario runs at its own samples and every plot and note is redrawn. ` +
-    'While you drag, only the plots on screen are redrawn; the others are dimmed until you let go.</p>' +
+    'While you drag, only the plots on screen are redrawn, without their legends; the others are dimmed until you let go.</p>' +
     '<p class="hint" id="live-profile-note"></p><div id="live-sliders" class="live-sliders"></div>' +
     '<p id="live-line" class="live-line" aria-live="polite"></p></div>';
   $('results').insertBefore(panel, $('stale-note'));
