@@ -1,7 +1,7 @@
 // mecanum-sim explorer: live mode's traffic and drawing (issue 25,
 // contract C).  While a slider moves, the latest state is sent at most
 // every LIVE_INTERVAL_MS with this page load's X-Live-Session, at
-// LIVE_SAMPLES samples; the server answers a request that a newer one of the
+// LIVE_SAMPLES samples and PLOT_DIGITS digits; the server answers a request that a newer one of the
 // session replaced with 409 superseded, which is ignored.  Fetches are not
 // aborted (the server supersedes them).  A reply is drawn only when it is
 // newer than the last one drawn and no release has happened since, at the
@@ -16,6 +16,7 @@ import { drawPlots } from './results.js';
 import { drawRobots } from './robot_view.js';
 import { slipMarkers } from './drive.js';
 import { timePlots, cursorShape } from './time_plots.js';
+import { outputFor, PLOT_DIGITS } from './output_select.js';
 
 export const LIVE_SAMPLES = 201; // a smooth line at plot width; a 3-model solve of it is a few ms
 export const LIVE_INTERVAL_MS = 40; // 25 sends per second at most
@@ -37,10 +38,13 @@ let hooks = { drawn: () => {}, failed: () => {} };
 // request failed (not superseded), for the panel to say.
 export function setLiveHooks(h) { hooks = h; }
 
-// The request a drag sends: the scenario with fewer samples.
+// The request a drag sends: the scenario with fewer samples, only the
+// series the page reads, at the digits that draw within a pixel (a drag's
+// reply is only drawn: the notes are the release run's, output_select.js).
 function dragRequest(req) {
   const out = structuredClone(req);
   out.samples = Math.min(req.samples, LIVE_SAMPLES);
+  out.output = outputFor({ digits: PLOT_DIGITS });
   return out;
 }
 

@@ -63,6 +63,7 @@ async function checkDraws(page, direction) {
   for (const d of draws) {
     assert.equal(d.body.torques.values[0], d.value, 'the run drawn has the slider\'s value');
     assert.equal(d.body.samples, 201, 'fewer samples while dragging');
+    assert.equal(d.body.output.digits, 6, 'digits that draw within a pixel (output_select.js PLOT_DIGITS)');
   }
   // the plotted path of a few draws against the server's answer to the same body
   for (const d of [draws[0], draws[draws.length >> 1], draws[draws.length - 1]]) {
