@@ -222,8 +222,9 @@ test('with a motor drive the sliders are the voltages, or the commanded twist, a
 });
 
 test('a heavy scenario: a drag faster than the solves has its stale requests superseded, quietly, and ends on the final value', async () => {
-  // 3 models over 30 s of a 5 Hz sine at rtol 1e-12: about a second a solve here (0.9 s at load 20), so 40 ms sends overtake each other
-  const heavy = { models: ['exact', 'approximate', 'approximate_nonholonomic'], t_end: 30, samples: 201, solver: { rtol: 1e-12, atol: 1e-14 },
+  // the exact model over 150 s of a 5 Hz sine at rtol 1e-10: about a second a solve here, so 40 ms sends overtake
+  // each other (one model: no second solve, whose 1/1000 tolerances would hit the step cap on such a run)
+  const heavy = { models: ['exact'], t_end: 150, samples: 201, solver: { rtol: 1e-10, atol: 1e-12 },
     torques: { type: 'sine', offset: [0.05, 0.25, -0.05, 0.2], amplitude: [0.1, 0.1, 0.1, 0.1], frequency: [5, 5, 5, 5], phase: [0, 0, 0, 0] } };
   const { page, context, problems } = await openPage();
   await waitDone(page);
