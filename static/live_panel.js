@@ -88,6 +88,10 @@ function sliderFor(s) {
 let drag = null, releaseTimer = null;
 
 function beginDrag() {
+  if (!app.response) { // a drag redraws plots a run has drawn (and Plotly, loaded for it)
+    setStatus('Live mode starts from a run shown: press Run first.', 'error');
+    return null;
+  }
   inputProblems.clear();
   const full = readRequest();
   if (inputProblems.size || !full.models.length) {
