@@ -180,13 +180,6 @@ let drawing = 0; // the latest drawing: an older one still painting stops
 
 // The plots of a run, those whose id want(id) accepts (live mode, live.js,
 // redraws the ones on screen while a slider moves); adjust(id, layout):
-// A plot's first drawing is painted before the next plot is drawn: on a slow
-// phone the first plot shows after one plot's work, not eight (issue 25).
-const painted = () => new Promise((r) => (document.hidden ? setTimeout(r) : requestAnimationFrame(() => setTimeout(r))));
-let drawing = 0; // the latest drawing: an older one still painting stops
-
-// The plots of a run, those whose id want(id) accepts (live mode, live.js,
-// redraws the ones on screen while a slider moves); adjust(id, layout):
 // live mode's changes to a plot's layout before it is drawn.  Plots drawn
 // before are redrawn at once (a live redraw never waits); a first drawing
 // resolves once every plot is drawn; null when a newer drawing took over.
