@@ -30,6 +30,7 @@ import { plotlyReady } from './plotly_ready.js';
 import { initPin } from './pin.js';
 import { showResults } from './results.js';
 import { showPrintScenario } from './print.js';
+import { initLivePanel } from './live_panel.js';
 
 app.encodeScenario = (req) => encodeScenario(req); // for the tests' links
 app.retryDelay = retryDelay; // for the browser tests
@@ -51,6 +52,7 @@ async function init() {
   $('scenario').addEventListener('input', () => markStale('These plots show the previous run: the form was edited since. Press Run to update them.'));
   $('scenario').addEventListener('submit', (e) => { e.preventDefault(); app.presetId = null; runScenario(); });
   initAnimation();
+  initLivePanel();
   initSharing();
   initCopyRequest();
   // pinning or unpinning draws the run shown again, with or without the pinned one

@@ -427,8 +427,9 @@ export function driveTraces(result, req) {
 
 // Draws the plots the response has and removes the others; `cfg(id)` is
 // the comparison's Plotly config for a plot (results.js), `extra(id)` the
-// lines drawn after the run's own (the pinned run's).
-export function showDrivePlots(result, cfg, extra = () => []) {
+// lines drawn after the run's own (the pinned run's); want(id) and
+// adjust(id, layout): which plots to draw now, changed how (live mode).
+export function showDrivePlots(result, cfg, extra = () => [], want = () => true, adjust = () => {}) {
   const runs = result.runs, names = MODELS.filter((m) => runs[m]);
   for (const p of DRIVE_PLOTS) {
     const wanted = hasPlot(p, runs, names);
@@ -438,9 +439,11 @@ export function showDrivePlots(result, cfg, extra = () => []) {
       continue;
     }
     figureFor(p);
+    if (!want(p.id)) continue;
     const traces = p.traces(runs, names, app.shownRequest || app.request); // the run drawn, not the form's latest
     const layout = baseLayout(p.title, 't (s)', p.y);
     if (!traces.length) layout.annotations = [{ text: 'Only the exact model has it', showarrow: false, xref: 'paper', yref: 'paper', x: 0.5, y: 0.5 }];
+    adjust(p.id, layout);
     Plotly.react(p.id, [...traces, ...extra(p.id)], layout, cfg(p.id));
   }
   // in DRIVE_PLOTS' order, whichever run created them first
