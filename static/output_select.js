@@ -62,11 +62,23 @@ export function withoutOutput(sent) {
 
 // The reply to `sent` with every series at every digit, for the downloads:
 // the held one when nothing was left out, else the same request again
-// without `output` (the solve is deterministic: the same run).
-export async function exactReply(sent, held) {
-  if (!sent) return held; // a reply the page did not ask for itself
+// without `output` (the solve is deterministic: the same run), asked once
+// per held reply, so that every download of one run is the same file
+// (wall times included) and costs the server one solve.
+const exact = new WeakMap(); // held reply -> promise of its exact reply
+export function exactReply(sent, held) {
+  if (!sent) return Promise.resolve(held); // a reply the page did not ask for itself
   const full = withoutOutput(sent);
-  if (!full.trimmed) return held;
+  if (!full.trimmed) return Promise.resolve(held);
+  if (!exact.has(held)) {
+    const asked = fetchExact(full, held);
+    exact.set(held, asked);
+    asked.catch(() => exact.delete(held)); // a failed ask is asked again by the next download
+  }
+  return exact.get(held);
+}
+
+async function fetchExact(full, held) {
   const resp = await post(full.path, full.body, undefined, () => {});
   if (!resp.ok) throw new Error(`the full reply for the download failed (HTTP ${resp.status})`);
   const data = await resp.json();

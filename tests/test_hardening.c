@@ -853,8 +853,14 @@ static void test_memory_bound(void)
     const char *args[] = {"--workers", "2", "--queue", "6", "--quiet", NULL};
     CHECK(server_spawn(&s, binary, args) == 0);
     long base = rss_kb(s.pid, "VmRSS");
-    long after_round[3] = {0};
-    for (int round = 0; round < 3; round++) {
+    /* Round 0 warms the workers' caches (warm_cache.h): a worker keeps the
+     * blocks of the largest request it has run, and which worker ran which
+     * of round 0's four is the scheduler's choice, so a second worker may
+     * fill its cache only in round 1 (+32 MB was seen).  Rounds 1-3 must
+     * then be flat: a leak grows every round. */
+    enum { ROUNDS = 4 };
+    long after_round[ROUNDS] = {0};
+    for (int round = 0; round < ROUNDS; round++) {
         enum { PAR = 4 };
         big b[PAR];
         pthread_t th[PAR];
@@ -881,13 +887,14 @@ static void test_memory_bound(void)
         }
     }
     long peak = rss_kb(s.pid, "VmHWM");
-    printf("# memory: RSS base %ld kB, peak %ld kB (%.0f MB above base, bound %.0f MB), after rounds %ld/%ld/%ld kB\n",
-           base, peak, (peak - base) / 1024.0, worst / 1e6, after_round[0], after_round[1], after_round[2]);
+    printf("# memory: RSS base %ld kB, peak %ld kB (%.0f MB above base, bound %.0f MB), after rounds %ld/%ld/%ld/%ld kB\n",
+           base, peak, (peak - base) / 1024.0, worst / 1e6, after_round[0], after_round[1], after_round[2],
+           after_round[3]);
     if (UNDER_ASAN) {
         printf("# memory: RSS checks skipped under a sanitizer (shadow memory, quarantine)\n");
     } else {
         CHECK((double)(peak - base) * 1024.0 <= (double)worst);
-        CHECK(after_round[2] <= after_round[0] + 32 * 1024); /* flat across rounds */
+        CHECK(after_round[3] <= after_round[1] + 32 * 1024); /* flat once warm */
     }
     CHECK(server_terminate(&s) == 0);
 }
