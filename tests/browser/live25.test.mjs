@@ -20,6 +20,10 @@ const sliderValue = (page) => page.$eval(M1, (i) => +Number(i.value).toPrecision
 // The live panel open, scrolled so that the trajectory plot is just below it.
 async function openLive(page, width) {
   await page.setViewportSize({ width, height: width < 500 ? 844 : 800 });
+  // Plotly's responsive plots follow a resize after a debounce: on a slow
+  // machine the first checks ran before the plots had shrunk (937 px wide at
+  // 390); give them 10 s, the no-scroll assertion below then decides
+  await page.waitForFunction((w) => document.documentElement.scrollWidth <= w, width, { timeout: 10000 }).catch(() => {});
   await page.click('#live-toggle');
   await page.evaluate(() => {
     const panel = document.getElementById('live'), plot = document.getElementById('plot-path');
